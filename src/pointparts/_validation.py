@@ -1,0 +1,124 @@
+"""The one place where user arrays and options are checked."""
+
+from __future__ import annotations
+
+from collections.abc import Iterable
+from typing import Any
+
+import numpy as np
+
+from .errors import InvalidInputError
+
+
+def check_points(points: Any, *, name: str = "points", min_points: int = 1) -> np.ndarray:
+    """Return ``points`` as a new C-contiguous (n, 3) float64 array, or raise.
+
+    Raises
+    ------
+    InvalidInputError
+        If the shape is not (n, 3), values are not finite, or n < ``min_points``.
+    """
+    try:
+        arr = np.array(points, dtype=np.float64, copy=True)
+    except (TypeError, ValueError) as exc:
+        msg = f"{name} must be numeric, got {type(points).__name__}: {exc}"
+        raise InvalidInputError(msg) from None
+    if arr.ndim != 2 or arr.shape[1] != 3:
+        msg = f"{name} must have shape (n, 3), got {arr.shape}"
+        raise InvalidInputError(msg)
+    if arr.shape[0] < min_points:
+        msg = f"{name} must hold at least {min_points} points, got {arr.shape[0]}"
+        raise InvalidInputError(msg)
+    bad = ~np.isfinite(arr).all(axis=1)
+    if bad.any():
+        first = int(np.flatnonzero(bad)[0])
+        msg = f"{name} has {int(bad.sum())} non-finite rows (NaN or infinity), first at index {first}"
+        raise InvalidInputError(msg)
+    return np.ascontiguousarray(arr)
+
+
+def check_normals(normals: Any, n_points: int, *, name: str = "normals") -> np.ndarray:
+    """Return ``normals`` as unit-length (n, 3) float64, or raise.
+
+    Raises
+    ------
+    InvalidInputError
+        If the shape differs from (n_points, 3), values are not finite, or a normal has
+        zero length.
+    """
+    arr = check_points(normals, name=name)
+    if arr.shape[0] != n_points:
+        msg = f"{name} must have one row per point ({n_points}), got {arr.shape[0]}"
+        raise InvalidInputError(msg)
+    length = np.linalg.norm(arr, axis=1)
+    zero = length < 1e-12
+    if zero.any():
+        first = int(np.flatnonzero(zero)[0])
+        msg = f"{name} has {int(zero.sum())} zero-length rows, first at index {first}"
+        raise InvalidInputError(msg)
+    return arr / length[:, None]
+
+
+def check_labels(labels: Any, n_points: int | None = None, *, name: str = "labels") -> np.ndarray:
+    """Return ``labels`` as a (n,) int64 array, or raise."""
+    arr = np.asarray(labels)
+    if arr.ndim != 1:
+        msg = f"{name} must be one-dimensional, got shape {arr.shape}"
+        raise InvalidInputError(msg)
+    if arr.size and not np.issubdtype(arr.dtype, np.integer):
+        if not np.all(np.isfinite(arr)) or not np.all(arr == np.round(arr)):
+            msg = f"{name} must hold integers, got dtype {arr.dtype}"
+            raise InvalidInputError(msg)
+    if n_points is not None and arr.shape[0] != n_points:
+        msg = f"{name} must have {n_points} entries, got {arr.shape[0]}"
+        raise InvalidInputError(msg)
+    return arr.astype(np.int64)
+
+
+def check_option(value: Any, allowed: Iterable[Any], *, name: str) -> Any:
+    """Return ``value`` if it is one of ``allowed``, else raise with the choices."""
+    allowed = tuple(allowed)
+    if value not in allowed:
+        choices = ", ".join(repr(a) for a in allowed)
+        msg = f"{name} must be one of {choices}, got {value!r}"
+        raise InvalidInputError(msg)
+    return value
+
+
+def check_int(value: Any, *, name: str, minimum: int | None = None, allow_none: bool = False) -> int | None:
+    """Return ``value`` as an int no smaller than ``minimum``, or raise."""
+    if value is None and allow_none:
+        return None
+    if isinstance(value, bool) or not isinstance(value, (int, np.integer)):
+        msg = f"{name} must be an integer, got {value!r}"
+        raise InvalidInputError(msg)
+    if minimum is not None and value < minimum:
+        msg = f"{name} must be at least {minimum}, got {value}"
+        raise InvalidInputError(msg)
+    return int(value)
+
+
+def check_float(value: Any, *, name: str, low: float | None = None, high: float | None = None) -> float:
+    """Return ``value`` as a finite float within [low, high], or raise."""
+    if isinstance(value, bool):
+        msg = f"{name} must be a number, got {value!r}"
+        raise InvalidInputError(msg)
+    try:
+        out = float(value)
+    except (TypeError, ValueError):
+        msg = f"{name} must be a number, got {value!r}"
+        raise InvalidInputError(msg) from None
+    if not np.isfinite(out) or (low is not None and out < low) or (high is not None and out > high):
+        msg = f"{name} must be a finite number in [{low}, {high}], got {value!r}"
+        raise InvalidInputError(msg)
+    return out
+
+
+def check_random_state(seed: Any) -> np.random.Generator:
+    """Turn ``None``, an int or a Generator into a ``numpy.random.Generator``."""
+    if isinstance(seed, np.random.Generator):
+        return seed
+    if seed is None or (isinstance(seed, (int, np.integer)) and not isinstance(seed, bool)):
+        return np.random.default_rng(seed)
+    msg = f"random_state must be None, an int or a numpy Generator, got {seed!r}"
+    raise InvalidInputError(msg)

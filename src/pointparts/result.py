@@ -1,0 +1,280 @@
+"""Result objects: the part tree and the decomposition of a point cloud."""
+
+from __future__ import annotations
+
+import colorsys
+from dataclasses import dataclass, field
+from typing import Any
+
+import numpy as np
+
+from .errors import InvalidInputError
+
+__all__ = ["PartTree", "Decomposition", "relabel_sequential"]
+
+TREE_FORMAT = "pointparts-tree"
+TREE_VERSION = 1
+
+
+def relabel_sequential(labels: np.ndarray) -> np.ndarray:
+    """Renumber labels to 0..k-1 in order of first appearance.
+
+    Parameters
+    ----------
+    labels : (n,) int
+        Any integer labels.
+
+    Returns
+    -------
+    (n,) int64
+        Labels with the same partition, numbered by first occurrence.
+
+    Examples
+    --------
+    >>> relabel_sequential(np.array([7, 7, 3, 9, 3])).tolist()
+    [0, 0, 1, 2, 1]
+    """
+    labels = np.asarray(labels)
+    if labels.size == 0:
+        return labels.astype(np.int64)
+    _, first, inverse = np.unique(labels, return_index=True, return_inverse=True)
+    rank = np.empty(first.size, dtype=np.int64)
+    rank[np.argsort(first, kind="stable")] = np.arange(first.size)
+    return rank[inverse.ravel()]
+
+
+@dataclass(frozen=True, eq=False)
+class PartTree:
+    """Hierarchy of parts, coarse to fine, stored as flat arrays.
+
+    Node 0 is the root (the whole object). Every other node is a part made by splitting
+    its parent; the children of a node partition its points.
+
+    Attributes
+    ----------
+    parent : (n_nodes,) int64
+        Parent node of each node, -1 for the root.
+    depth : (n_nodes,) int64
+        Depth of each node; the root has depth 0.
+    size : (n_nodes,) int64
+        Number of input points in each node.
+    representative : (n_nodes,) int64
+        Index (into the input points) of the point that represents each node.
+    weight : (n_nodes,) float64
+        Priority weight of each node (the paper's eq. 5, see ``hierarchy``).
+    point_node : (n_points,) int64
+        Leaf node that each input point ends in.
+    """
+
+    parent: np.ndarray
+    depth: np.ndarray
+    size: np.ndarray
+    representative: np.ndarray
+    weight: np.ndarray
+    point_node: np.ndarray
+
+    def __post_init__(self) -> None:
+        n = len(self.parent)
+        for name in ("depth", "size", "representative", "weight"):
+            if len(getattr(self, name)) != n:
+                msg = f"PartTree.{name} must have {n} entries, got {len(getattr(self, name))}"
+                raise InvalidInputError(msg)
+        if n == 0 or self.parent[0] != -1:
+            msg = "PartTree node 0 must be the root (parent -1)"
+            raise InvalidInputError(msg)
+
+    @property
+    def n_nodes(self) -> int:
+        """Number of nodes, root included."""
+        return len(self.parent)
+
+    @property
+    def n_points(self) -> int:
+        """Number of input points."""
+        return len(self.point_node)
+
+    @property
+    def max_depth(self) -> int:
+        """Depth of the deepest node."""
+        return int(self.depth.max())
+
+    def children(self, node: int) -> np.ndarray:
+        """Node ids of the children of ``node``, in creation order."""
+        return np.flatnonzero(self.parent == node)
+
+    def leaves(self) -> np.ndarray:
+        """Node ids of the nodes without children, in creation order."""
+        has_child = np.zeros(self.n_nodes, dtype=bool)
+        has_child[self.parent[self.parent >= 0]] = True
+        return np.flatnonzero(~has_child)
+
+    def nodes_at_depth(self, depth: int) -> np.ndarray:
+        """Node of every input point when the tree is cut at ``depth``.
+
+        Parameters
+        ----------
+        depth : int
+            Hierarchy level; a point whose leaf is shallower keeps its leaf.
+
+        Returns
+        -------
+        (n_points,) int64
+            For every point, its ancestor of depth ``min(depth, depth of its leaf)``.
+        """
+        node = self.point_node.copy()
+        for _ in range(self.max_depth):
+            deep = self.depth[node] > depth
+            if not deep.any():
+                break
+            node[deep] = self.parent[node[deep]]
+        return node
+
+    def labels_at_depth(self, depth: int) -> np.ndarray:
+        """Contiguous labels (0..k-1, first appearance order) at hierarchy level ``depth``.
+
+        Examples
+        --------
+        >>> tree = PartTree(parent=np.array([-1, 0, 0, 2, 2]), depth=np.array([0, 1, 1, 2, 2]),
+        ...                 size=np.array([4, 1, 3, 1, 2]), representative=np.array([0, 0, 1, 1, 3]),
+        ...                 weight=np.ones(5), point_node=np.array([1, 3, 4, 4]))
+        >>> tree.labels_at_depth(1).tolist(), tree.labels_at_depth(2).tolist()
+        ([0, 1, 1, 1], [0, 1, 2, 2])
+        """
+        return relabel_sequential(self.nodes_at_depth(depth))
+
+    def colors(self) -> np.ndarray:
+        """An RGB colour per node that stays stable from level to level.
+
+        The first child of a node keeps its parent's hue; later children take hues spread
+        around it, less far the deeper they are, so a part's colour derives from its parent's.
+
+        Returns
+        -------
+        (n_nodes, 3) uint8
+        """
+        hue = np.zeros(self.n_nodes)
+        sat = np.zeros(self.n_nodes)
+        val = np.full(self.n_nodes, 0.8)
+        golden = 0.618033988749895
+        for node in range(self.n_nodes):
+            kids = self.children(node)
+            for rank, kid in enumerate(kids):
+                if self.depth[kid] == 1:
+                    hue[kid] = (0.08 + rank * golden) % 1.0
+                    sat[kid], val[kid] = 0.75, 0.9
+                else:
+                    spread = 0.5 ** (self.depth[kid] - 1)
+                    offset = 0.0 if rank == 0 else spread * ((rank + 1) // 2) * (-1) ** rank * 0.35
+                    hue[kid] = (hue[node] + offset) % 1.0
+                    sat[kid] = min(1.0, sat[node] + 0.05 * (rank % 2))
+                    val[kid] = max(0.45, val[node] - 0.12 * (rank > 0) * (1 + rank % 3) / 2)
+        rgb = [colorsys.hsv_to_rgb(h, s, v) for h, s, v in zip(hue, sat, val, strict=True)]
+        return np.round(np.array(rgb) * 255).astype(np.uint8)
+
+    def to_dict(self) -> dict[str, Any]:
+        """JSON-safe dictionary (schema in docs/FORMATS.md, ``format`` = "pointparts-tree")."""
+        parts = [
+            {
+                "id": i,
+                "parent": int(self.parent[i]),
+                "depth": int(self.depth[i]),
+                "size": int(self.size[i]),
+                "representative": int(self.representative[i]),
+                "weight": float(self.weight[i]) if np.isfinite(self.weight[i]) else None,
+                "children": self.children(i).tolist(),
+            }
+            for i in range(self.n_nodes)
+        ]
+        return {
+            "format": TREE_FORMAT,
+            "version": TREE_VERSION,
+            "n_points": self.n_points,
+            "max_depth": self.max_depth,
+            "parts": parts,
+            "point_node": self.point_node.tolist(),
+            "labels_by_depth": {str(d): self.labels_at_depth(d).tolist() for d in range(self.max_depth + 1)},
+        }
+
+    @classmethod
+    def from_dict(cls, data: dict[str, Any]) -> PartTree:
+        """Inverse of :meth:`to_dict`.
+
+        Raises
+        ------
+        InvalidInputError
+            If ``data`` is not a pointparts tree of a known version.
+        """
+        if not isinstance(data, dict) or data.get("format") != TREE_FORMAT:
+            msg = f"not a pointparts part tree (expected format {TREE_FORMAT!r})"
+            raise InvalidInputError(msg)
+        if data.get("version") != TREE_VERSION:
+            msg = f"unsupported part tree version {data.get('version')!r}, expected {TREE_VERSION}"
+            raise InvalidInputError(msg)
+        try:
+            parts = sorted(data["parts"], key=lambda p: p["id"])
+            weight = [np.nan if p["weight"] is None else p["weight"] for p in parts]
+            return cls(
+                parent=np.array([p["parent"] for p in parts], dtype=np.int64),
+                depth=np.array([p["depth"] for p in parts], dtype=np.int64),
+                size=np.array([p["size"] for p in parts], dtype=np.int64),
+                representative=np.array([p["representative"] for p in parts], dtype=np.int64),
+                weight=np.array(weight, dtype=np.float64),
+                point_node=np.array(data["point_node"], dtype=np.int64),
+            )
+        except (KeyError, TypeError, ValueError) as exc:
+            msg = f"malformed part tree: {exc!r}"
+            raise InvalidInputError(msg) from None
+
+
+@dataclass(frozen=True, eq=False)
+class Decomposition:
+    """Decomposition of a point cloud into a hierarchy of parts.
+
+    Attributes
+    ----------
+    labels : (n,) int64
+        Final part of every input point, 0..k-1 numbered by first appearance.
+    tree : PartTree
+        The hierarchy; ``tree.labels_at_depth(d)`` gives the labels of every level.
+    membership : (n, k1) float64 or None
+        Probability of every point to belong to each child of the first split (the paper's
+        Fig. 3b); None when the object was not split.
+    boundary_mask : (n,) bool
+        Points that lay in the fuzzy band of some split (their label was decided by the
+        boundary step rather than by the clustering alone).
+    base_indices : (m,) int64
+        Input indices of the base points the decomposition ran on.
+    patch : (n,) int64
+        For every input point, its base point (an index into ``base_indices``).
+    normals : (n, 3) float64
+        The normals used (given or estimated, outward).
+    params : dict
+        The options of the run.
+    """
+
+    labels: np.ndarray
+    tree: PartTree
+    membership: np.ndarray | None
+    boundary_mask: np.ndarray
+    base_indices: np.ndarray
+    patch: np.ndarray
+    normals: np.ndarray
+    params: dict[str, Any] = field(default_factory=dict)
+
+    @property
+    def n_parts(self) -> int:
+        """Number of final parts."""
+        return int(self.labels.max()) + 1 if self.labels.size else 0
+
+    @property
+    def max_depth(self) -> int:
+        """Deepest level of the hierarchy."""
+        return self.tree.max_depth
+
+    def labels_at_depth(self, depth: int) -> np.ndarray:
+        """Labels (n,) int64 at hierarchy level ``depth``; see :meth:`PartTree.labels_at_depth`."""
+        return self.tree.labels_at_depth(depth)
+
+    def level_labels(self) -> np.ndarray:
+        """Labels of every level, (max_depth + 1, n) int64; row d is level d."""
+        return np.stack([self.labels_at_depth(d) for d in range(self.max_depth + 1)])
