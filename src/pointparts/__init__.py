@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+from . import datasets
 from .errors import (
     FileFormatError,
     InvalidInputError,
@@ -26,6 +27,7 @@ __all__ = [
     "PointpartsError",
     "PointpartsWarning",
     "__version__",
+    "datasets",
     "relabel_sequential",
     "sample_surface",
 ]
