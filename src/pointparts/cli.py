@@ -10,7 +10,7 @@ from collections.abc import Sequence
 from pathlib import Path
 
 from . import __version__
-from .errors import PointpartsError
+from .errors import InvalidInputError, PointpartsError
 
 log = logging.getLogger("pointparts")
 
@@ -61,12 +61,24 @@ def build_parser() -> argparse.ArgumentParser:
 
     p = sub.add_parser("decompose", help="decompose a point cloud or mesh into parts")
     p.add_argument("input", type=Path, help="point cloud or mesh (see 'pointparts formats')")
-    p.add_argument("-o", "--output", type=Path, default=None, help="output PLY with labels and colours")
+    p.add_argument("-o", "--output", type=Path, default=None,
+                   help="points with labels, levels and part colours; format by suffix "
+                        "(.ply, .pcd, .las/.laz, .xyz/.txt/.csv, .npy/.npz)")
     p.add_argument("--labels", type=Path, default=None, help="one label per input point (.txt or .npy)")
     p.add_argument("--tree", type=Path, default=None, help="part tree as JSON")
+    p.add_argument("--face-labels", type=Path, default=None, metavar="OUT.txt",
+                   help="for a mesh input: one label per face (.txt, one per line, or .npy)")
     p.add_argument("--overwrite", action="store_true", help="replace existing output files")
+    g = p.add_argument_group("input")
+    g.add_argument("--sample", type=int, default=50000, metavar="N",
+                   help="points sampled on the surface of a mesh input (default: 50000)")
+    g.add_argument("--vertices", action="store_true",
+                   help="use a mesh's vertices (area-weighted normals) instead of sampling its surface")
     _add_decompose_options(p)
     p.set_defaults(func=_run_decompose)
+
+    p = sub.add_parser("formats", help="list the file formats that can be read and written")
+    p.set_defaults(func=_run_formats)
 
     p = sub.add_parser("demo", help="decompose the bundled example and write the results")
     p.add_argument("-o", "--output-dir", type=Path, default=Path("pointparts-demo"),
@@ -79,11 +91,30 @@ def build_parser() -> argparse.ArgumentParser:
 
 def _decompose_file(args: argparse.Namespace, source: Path, outputs: dict[str, Path | None]) -> tuple:
     """Read ``source``, decompose it, write the requested outputs; return (data, result, seconds)."""
-    from .decompose import decompose
-    from .io import read_points, write_labels, write_result_points, write_tree
+    from .io import (
+        check_output_path,
+        read_points,
+        write_face_labels,
+        write_labels,
+        write_result_points,
+        write_tree,
+        writer_for,
+    )
 
+    # Refuse unwritable outputs before the work, not after it.
+    for key, path in outputs.items():
+        if path is not None:
+            check_output_path(path, overwrite=args.overwrite)
+            if key == "output":
+                writer_for(path)
     start = time.perf_counter()
-    data = read_points(source)
+    data = read_points(source, sample=getattr(args, "sample", 50000),
+                       vertices=getattr(args, "vertices", False), random_state=args.seed)
+    if outputs.get("face_labels") is not None and data.faces is None:
+        msg = f"{source}: --face-labels needs a mesh input (.off, .obj, .stl or a PLY with faces)"
+        raise InvalidInputError(msg)
+    from .decompose import decompose
+
     result = decompose(data.points, data.normals, progress=not args.quiet, **_method_kwargs(args))
     seconds = time.perf_counter() - start
     if outputs.get("output") is not None:
@@ -92,16 +123,31 @@ def _decompose_file(args: argparse.Namespace, source: Path, outputs: dict[str, P
         write_labels(outputs["labels"], result.labels, overwrite=args.overwrite)
     if outputs.get("tree") is not None:
         write_tree(outputs["tree"], result.tree, overwrite=args.overwrite)
+    if outputs.get("face_labels") is not None:
+        write_face_labels(outputs["face_labels"], data, result.labels, overwrite=args.overwrite)
     return data, result, seconds
 
 
 def _run_decompose(args: argparse.Namespace) -> int:
-    outputs = {"output": args.output, "labels": args.labels, "tree": args.tree}
+    outputs = {"output": args.output, "labels": args.labels, "tree": args.tree,
+               "face_labels": args.face_labels}
     if all(v is None for v in outputs.values()):
-        log.warning("no output requested (-o, --labels or --tree): the result is not saved")
+        log.warning("no output requested (-o, --labels, --tree or --face-labels): the result is not saved")
     data, result, seconds = _decompose_file(args, args.input, outputs)
     print(f"{args.input}: {len(data.points)} points, {result.n_parts} parts, "
           f"{result.max_depth} levels, {seconds:.2f} s")
+    return 0
+
+
+def _run_formats(args: argparse.Namespace) -> int:
+    from .io import available_formats
+
+    for ext, info in available_formats().items():
+        modes = "/".join(m for m in ("read", "write") if info[m])
+        note = ""
+        if info["extra"] and not info["installed"]:
+            note = f"  [needs: pip install pointparts[{info['extra']}]]"
+        print(f"{ext:<6} {modes:<10} {info['description']}{note}")
     return 0
 
 
