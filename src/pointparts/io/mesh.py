@@ -1,0 +1,222 @@
+"""Triangle meshes: OFF (read by hand, with line numbers in errors), OBJ and STL (trimesh).
+
+A reader returns the mesh vertices as ``points`` and its triangles as ``faces``;
+:func:`pointparts.io.read_points` then samples the surface or keeps the vertices.
+"""
+
+from __future__ import annotations
+
+import io
+import os
+import re
+from typing import IO
+
+import numpy as np
+
+from ..errors import FileFormatError
+from ._data import PointCloudData, source_name
+from .ply import _read_bytes
+from .text import _decode
+
+__all__ = ["read_off", "read_trimesh", "write_off"]
+
+
+def _strip(line: str) -> str:
+    return line.split("#", 1)[0].strip()
+
+
+def read_off(file: str | os.PathLike | IO[bytes]) -> PointCloudData:
+    """Read an OFF mesh (``OFF``, ``COFF``, ``NOFF`` headers; polygons become triangle fans).
+
+    Parameters
+    ----------
+    file : str, PathLike or binary file
+        ASCII OFF file.
+
+    Returns
+    -------
+    PointCloudData
+        Vertices as ``points`` (vertex normals of ``NOFF`` as ``normals``), ``faces``.
+
+    Raises
+    ------
+    FileFormatError
+        On a bad header or counts, a short file, a malformed line or an index out of range;
+        the message gives the line number.
+
+    Examples
+    --------
+    >>> d = read_off(io.BytesIO(b"OFF\\n3 1 0\\n0 0 0\\n1 0 0\\n0 1 0\\n3 0 1 2\\n"))
+    >>> d.points.shape, d.faces.tolist()
+    ((3, 3), [[0, 1, 2]])
+    """
+    name = source_name(file)
+    raw = _read_bytes(file)
+    if not raw.strip():
+        msg = f"{name}: file is empty"
+        raise FileFormatError(msg)
+    if raw[:4].upper() == b"OFF\x00" or b"\x00" in raw[:256]:
+        msg = f"{name}: binary OFF is not supported (NUL byte near the start); save it as ASCII OFF"
+        raise FileFormatError(msg)
+    lines = _decode(name, raw).splitlines()
+    it = ((no, _strip(s)) for no, s in enumerate(lines, start=1))
+    it = ((no, s) for no, s in it if s)
+    no, first = next(it, (1, ""))
+    m = re.match(r"^(ST)?(C)?(N)?(4)?OFF\b\s*(.*)$", first)
+    if not m:
+        msg = f"{name}: line {no}: expected an OFF header ('OFF', 'COFF', 'NOFF'), got {first[:40]!r}"
+        raise FileFormatError(msg)
+    has_normals = bool(m.group(3))
+    if m.group(4):
+        msg = f"{name}: line {no}: 4OFF (4D vertices) is not supported"
+        raise FileFormatError(msg)
+    rest = m.group(5).strip()
+    if rest:
+        count_no, count_line = no, rest
+    else:
+        count_no, count_line = next(it, (no + 1, ""))
+    try:
+        counts = [int(t) for t in count_line.split()]
+    except ValueError:
+        counts = []
+    if len(counts) < 2 or min(counts[:2]) < 0:
+        msg = (f"{name}: line {count_no}: expected 'vertex_count face_count edge_count', "
+               f"got {count_line[:40]!r}")
+        raise FileFormatError(msg)
+    nv, nf = counts[0], counts[1]
+    rows = [(n, s) for n, s in it]
+    if len(rows) < nv + nf:
+        have_v = min(len(rows), nv)
+        have_f = max(len(rows) - nv, 0)
+        msg = (f"{name}: the header (line {count_no}) declares {nv} vertices and {nf} faces, but the file "
+               f"ends after {have_v} vertices and {have_f} faces")
+        raise FileFormatError(msg)
+    ncol = 6 if has_normals else 3
+    verts = np.empty((nv, ncol))
+    for i in range(nv):
+        n, s = rows[i]
+        tok = s.split()
+        try:
+            verts[i] = [float(t) for t in tok[:ncol]]
+        except ValueError:
+            msg = f"{name}: line {n}: vertex {i} is not {ncol} numbers: {s[:60]!r}"
+            raise FileFormatError(msg) from None
+        if len(tok) < ncol:
+            msg = f"{name}: line {n}: vertex {i} has {len(tok)} values, expected {ncol}"
+            raise FileFormatError(msg)
+    tris: list[list[int]] = []
+    for j in range(nf):
+        n, s = rows[nv + j]
+        try:
+            tok = [int(t) for t in s.split()]
+        except ValueError:
+            tok = []
+        k = tok[0] if tok else -1
+        if k < 3 or len(tok) < k + 1:
+            msg = f"{name}: line {n}: face {j} is not 'k i_1 ... i_k' with k >= 3: {s[:60]!r}"
+            raise FileFormatError(msg)
+        idx = tok[1:k + 1]
+        bad = [v for v in idx if v < 0 or v >= nv]
+        if bad:
+            msg = f"{name}: line {n}: face {j} refers to vertex {bad[0]}, but there are {nv} vertices"
+            raise FileFormatError(msg)
+        tris.extend([idx[0], idx[t], idx[t + 1]] for t in range(1, k - 1))
+    faces = np.array(tris, dtype=np.int64).reshape(-1, 3)
+    return PointCloudData(points=verts[:, :3].copy(), normals=verts[:, 3:].copy() if has_normals else None,
+                          faces=faces, source=name)
+
+
+def write_off(file: str | os.PathLike | IO[bytes], data: PointCloudData) -> None:
+    """Write the vertices and triangles of a mesh as ASCII OFF.
+
+    Parameters
+    ----------
+    file : str, PathLike or binary file
+        Destination.
+    data : PointCloudData
+        A mesh whose ``points`` are its vertices (``faces`` set, ``face_index`` None).
+
+    Raises
+    ------
+    FileFormatError
+        If ``data`` has no faces over its points (OFF cannot hold a point cloud here).
+
+    Examples
+    --------
+    >>> buf = io.BytesIO()
+    >>> write_off(buf, PointCloudData(np.eye(3), faces=np.array([[0, 1, 2]])))
+    >>> read_off(io.BytesIO(buf.getvalue())).faces.tolist()
+    [[0, 1, 2]]
+    """
+    if data.faces is None or data.face_index is not None:
+        msg = f"{source_name(file)}: OFF output needs a mesh whose points are its vertices (use --vertices)"
+        raise FileFormatError(msg)
+    buf = io.StringIO()
+    buf.write(f"OFF\n{data.n_points} {len(data.faces)} 0\n")
+    np.savetxt(buf, data.points, fmt="%.17g")
+    np.savetxt(buf, np.column_stack([np.full(len(data.faces), 3), data.faces]), fmt="%d")
+    out = buf.getvalue().encode()
+    if isinstance(file, (str, os.PathLike)):
+        with open(file, "wb") as fh:
+            fh.write(out)
+    else:
+        file.write(out)
+
+
+def read_trimesh(file: str | os.PathLike | IO[bytes], *, file_type: str | None = None) -> PointCloudData:
+    """Read an OBJ or STL mesh with trimesh (no merging or repair of vertices).
+
+    Parameters
+    ----------
+    file : str, PathLike or binary file
+        Mesh file.
+    file_type : str or None, default=None
+        ``"obj"`` or ``"stl"``; None takes the file extension.
+
+    Returns
+    -------
+    PointCloudData
+        Vertices as ``points``, triangles as ``faces`` (None when the file has none).
+
+    Raises
+    ------
+    FileFormatError
+        If trimesh cannot parse the file.
+
+    Examples
+    --------
+    >>> d = read_trimesh(io.BytesIO(b"v 0 0 0\\nv 1 0 0\\nv 0 1 0\\nf 1 2 3\\n"), file_type="obj")
+    >>> d.faces.tolist()
+    [[0, 1, 2]]
+    """
+    import trimesh
+
+    name = source_name(file)
+    if file_type is None:
+        file_type = os.path.splitext(name)[1].lstrip(".").lower()
+    raw = _read_bytes(file)
+    if not raw.strip():
+        msg = f"{name}: file is empty"
+        raise FileFormatError(msg)
+    try:
+        loaded = trimesh.load(io.BytesIO(raw), file_type=file_type, process=False, maintain_order=True)
+    except Exception as exc:  # trimesh raises many types for malformed input
+        msg = f"{name}: not a valid {file_type.upper()} file: {type(exc).__name__}: {exc}"
+        raise FileFormatError(msg) from None
+    if isinstance(loaded, trimesh.Scene):
+        meshes = [g for g in loaded.geometry.values() if isinstance(g, trimesh.Trimesh)]
+        clouds = [g for g in loaded.geometry.values() if isinstance(g, trimesh.PointCloud)]
+        loaded = trimesh.util.concatenate(meshes) if meshes else (clouds[0] if clouds else None)
+    if isinstance(loaded, trimesh.PointCloud) and len(loaded.vertices):
+        # Vertices without faces: read_points reports "mesh has no faces".
+        return PointCloudData(points=np.asarray(loaded.vertices, dtype=np.float64).copy(), source=name)
+    if not isinstance(loaded, trimesh.Trimesh) or len(loaded.vertices) == 0:
+        msg = f"{name}: no mesh could be read from this {file_type.upper()} file"
+        raise FileFormatError(msg)
+    faces = np.asarray(loaded.faces, dtype=np.int64).reshape(-1, 3)
+    return PointCloudData(points=np.asarray(loaded.vertices, dtype=np.float64).copy(),
+                          faces=faces if len(faces) else None, source=name)
+
+
+_readers = {".off": read_off, ".obj": read_trimesh, ".stl": read_trimesh}
+_writers = {".off": write_off}
