@@ -162,7 +162,7 @@ class _Ellipsoid:
         a, b, c = self.axes
         stretch = np.array([b * c, a * c, a * b])
         top = stretch.max()
-        kept: list[np.ndarray] = []
+        kept: list[np.ndarray] = [np.empty((0, 3))]
         have = 0
         while have < n:
             u = _unit_vectors(max(2 * (n - have), 16), rng)
