@@ -391,8 +391,8 @@ def _layout_ellipsoid() -> _Layout:
 
 
 def _layout_l_shape() -> _Layout:
-    # A long foot and an upright box standing on one end of it, inset on all sides so that
-    # the two parts meet along one closed concave crease (no coplanar faces).
+    # A long foot and an upright box standing on one end of it, 0.1 in from the foot's edges
+    # so that the two parts meet along one closed concave crease (no coplanar faces).
     foot = _Box((0.0, 0.0, 0.0), (4.0, 1.2, 1.0))
     upright = _Box((0.1, 0.1, 0.9), (1.1, 1.1, 3.5))
     return _Layout((foot, upright), (0, 1), ("foot", "upright"))
@@ -686,8 +686,8 @@ def l_shape(n_points: int = 8000, *, random_state: int | np.random.Generator | N
     """An L of two boxes: 2 parts.
 
     Parts: ``foot`` (a 4 x 1.2 x 1 box) and ``upright`` (a 1 x 1 x 2.6 box standing on one
-    end of the foot, inset by 0.1 on every side, so the two meet along one closed concave
-    crease).
+    end of the foot, 0.1 in from the foot's edges, so that no faces are coplanar and the two
+    parts meet along one closed concave crease).
 
     Parameters
     ----------
