@@ -21,7 +21,7 @@ from .._validation import check_int, check_labels
 from ..errors import FileFormatError, InvalidInputError
 from ..result import Decomposition, PartTree
 from ..sampling import face_normals, sample_surface
-from . import mesh, npy, ply, text
+from . import mesh, npy, pcd, ply, text
 from ._atomic import atomic_output, check_output_path
 from ._data import PointCloudData
 
@@ -42,7 +42,7 @@ log = logging.getLogger(__name__)
 MIN_POINTS = 10
 """Fewest points the decomposition can work with; :func:`read_points` refuses fewer."""
 
-_MODULES = (ply, text, mesh, npy)
+_MODULES = (ply, text, mesh, pcd, npy)
 _READERS: dict[str, Any] = {}
 _WRITERS: dict[str, Any] = {}
 for _mod in _MODULES:
