@@ -15,11 +15,12 @@ from .errors import InvalidInputError, PointpartsError
 log = logging.getLogger("pointparts")
 
 
-def _add_decompose_options(p: argparse.ArgumentParser) -> None:
-    """Options of the method, shared by ``decompose`` and ``demo``."""
+def _add_decompose_options(p: argparse.ArgumentParser, *, parts: bool = True) -> None:
+    """Options of the method, shared by ``decompose``, ``demo`` and ``benchmark`` (its own --parts)."""
     g = p.add_argument_group("method")
-    g.add_argument("--parts", type=int, default=None, metavar="K",
-                   help="exact number of final parts (default: chosen automatically)")
+    if parts:
+        g.add_argument("--parts", type=int, default=None, metavar="K",
+                       help="exact number of final parts (default: chosen automatically)")
     g.add_argument("--depth", type=int, default=4, metavar="D", help="maximum hierarchy depth (default: 4)")
     g.add_argument("--mode", choices=("kway", "binary"), default="kway",
                    help="k-way splits with automatic k, or the paper's binary splits (default: kway)")
@@ -31,6 +32,12 @@ def _add_decompose_options(p: argparse.ArgumentParser) -> None:
                    help="points in the simplified base set (default: 3000)")
     g.add_argument("--boundary", choices=("mincut", "argmax"), default="mincut",
                    help="boundary refinement inside the fuzzy band (default: mincut)")
+    g.add_argument("--delta", type=float, default=0.02, metavar="X",
+                   help="stopping threshold of the splits (default: 0.02)")
+    g.add_argument("--eta-convex", type=float, default=0.1, metavar="X",
+                   help="weight of the angular term on convex edges (default: 0.1)")
+    g.add_argument("--eta-concave", type=float, default=1.0, metavar="X",
+                   help="weight of the angular term on concave edges (default: 1.0)")
     g.add_argument("--seed", type=int, default=0, help="random seed (default: 0)")
 
 
@@ -43,6 +50,9 @@ def _method_kwargs(args: argparse.Namespace) -> dict:
         n_neighbors=args.neighbors,
         base_size=args.base_size,
         boundary=args.boundary,
+        delta=args.delta,
+        eta_convex=args.eta_convex,
+        eta_concave=args.eta_concave,
         random_state=args.seed,
     )
 
@@ -68,6 +78,10 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--tree", type=Path, default=None, help="part tree as JSON")
     p.add_argument("--face-labels", type=Path, default=None, metavar="OUT.txt",
                    help="for a mesh input: one label per face (.txt, one per line, or .npy)")
+    p.add_argument("--png", type=Path, default=None, metavar="OUT.png",
+                   help="picture of every level, front and back, and the first split's probabilities")
+    p.add_argument("--html", type=Path, default=None, metavar="OUT.html",
+                   help="interactive 3D viewer, one self-contained offline file (needs plotly)")
     p.add_argument("--overwrite", action="store_true", help="replace existing output files")
     g = p.add_argument_group("input")
     g.add_argument("--sample", type=int, default=50000, metavar="N",
@@ -80,13 +94,148 @@ def build_parser() -> argparse.ArgumentParser:
     p = sub.add_parser("formats", help="list the file formats that can be read and written")
     p.set_defaults(func=_run_formats)
 
+    p = sub.add_parser("render", help="PNG picture of the levels of a saved decomposition")
+    _add_result_arguments(p, "OUT.png")
+    p.add_argument("--level", default="all", metavar="D|all",
+                   help="hierarchy level to draw, or 'all' (default: all)")
+    p.add_argument("--views", default="front,back", metavar="V,V,...",
+                   help="comma-separated views among front, back, left, right, top, bottom "
+                        "(default: front,back)")
+    p.add_argument("--frame", choices=("box", "principal", "world"), default="box",
+                   help="views along the axes of the cloud's oriented bounding box, its principal "
+                        "axes, or x, y (up), z (default: box)")
+    p.add_argument("--size", default=None, metavar="WxH",
+                   help="picture size in pixels (default: 420 wide per view, height to fit)")
+    p.add_argument("--max-points", type=int, default=40000, metavar="N",
+                   help="points drawn; larger clouds are subsampled for drawing only (default: 40000)")
+    p.set_defaults(func=_run_render)
+
+    p = sub.add_parser("view", help="interactive HTML viewer of a saved decomposition")
+    _add_result_arguments(p, "OUT.html")
+    p.add_argument("--max-points", type=int, default=300000, metavar="N",
+                   help="points shown; larger clouds show a subsample and say so (default: 300000)")
+    p.set_defaults(func=_run_view)
+
     p = sub.add_parser("demo", help="decompose the bundled example and write the results")
     p.add_argument("-o", "--output-dir", type=Path, default=Path("pointparts-demo"),
                    help="folder for the outputs (default: ./pointparts-demo)")
     p.add_argument("--overwrite", action="store_true", help="replace existing output files")
     _add_decompose_options(p)
     p.set_defaults(func=_run_demo)
+
+    p = sub.add_parser("benchmark", help="score the method against the human segmentations of a "
+                                         "Princeton Segmentation Benchmark folder")
+    p.add_argument("data", type=Path, help="folder with off/<id>.off and seg/<id>/ (or seg/Benchmark/<id>/)")
+    p.add_argument("--ids", nargs="+", default=None, metavar="ID", help="only these models (default: all)")
+    p.add_argument("--points", type=int, default=20000, metavar="N",
+                   help="points sampled on each mesh (default: 20000)")
+    p.add_argument("--parts", default="auto", metavar="auto|bymodel|K",
+                   help="part count: chosen by the method, the benchmark's per-model count "
+                        "(models.tsv or --counts), or K for every model (default: auto)")
+    p.add_argument("--counts", type=Path, default=None, metavar="FILE",
+                   help="per-model target counts, line i for model i (the benchmark's nSeg-ByModel.txt)")
+    p.add_argument("--no-normals", action="store_true",
+                   help="do not give the method the face normals; it estimates them")
+    p.add_argument("--weighting", choices=("area", "faces"), default="area",
+                   help="measure of a face set in the metrics (default: area)")
+    p.add_argument("--jobs", type=int, default=1, metavar="N", help="worker processes (default: 1)")
+    p.add_argument("--report", type=Path, default=None, metavar="DIR",
+                   help="write DIR/models.csv (per model) and DIR/report.md")
+    p.add_argument("--overwrite", action="store_true", help="replace existing report files")
+    p.add_argument("--set", action="append", default=[], metavar="NAME=VALUE", dest="options",
+                   help="any other keyword of pointparts.decompose.decompose, e.g. --set priority=paper "
+                        "(repeatable)")
+    _add_decompose_options(p, parts=False)
+    p.set_defaults(func=_run_benchmark)
     return parser
+
+
+def _add_result_arguments(p: argparse.ArgumentParser, output: str) -> None:
+    """Arguments of ``render`` and ``view``: the saved result and the output file."""
+    p.add_argument("result", type=Path,
+                   help="points written by 'pointparts decompose -o' (level_<d> properties), "
+                        "or the input cloud together with --tree")
+    p.add_argument("-o", "--output", type=Path, required=True, metavar=output, help="output file")
+    p.add_argument("--tree", type=Path, default=None, metavar="TREE.json",
+                   help="part tree written by 'pointparts decompose --tree'")
+    p.add_argument("--seed", type=int, default=0, help="seed of the display subsample (default: 0)")
+    p.add_argument("--overwrite", action="store_true", help="replace an existing output file")
+
+
+def _write_views(result, points, png: Path | None, html: Path | None, *, overwrite: bool,
+                 required: bool, title: str | None = None) -> list[Path]:
+    """Write the PNG and/or HTML of a decomposition; return the files written.
+
+    When ``required`` is false, a missing optional extra (matplotlib, plotly) is reported in
+    one log line instead of failing.
+    """
+    from .errors import MissingDependencyError
+
+    written = []
+    for path, kind in ((png, "picture"), (html, "viewer")):
+        if path is None:
+            continue
+        try:
+            if kind == "picture":
+                from .render import save_png
+
+                save_png(path, points, result, overwrite=overwrite, title=title)
+            else:
+                from .viewer import write_html
+
+                write_html(path, points, result, overwrite=overwrite, title=title)
+        except MissingDependencyError as exc:
+            if required:
+                raise
+            log.warning("%s not written: %s", path, exc)
+            continue
+        written.append(path)
+    return written
+
+
+def _parse_size(text: str) -> tuple[int, int]:
+    parts = text.lower().split("x")
+    if len(parts) != 2 or not all(p.strip().isdigit() for p in parts):
+        msg = f"--size must be WIDTHxHEIGHT in pixels, such as 1200x1000, got {text!r}"
+        raise InvalidInputError(msg)
+    return int(parts[0]), int(parts[1])
+
+
+def _parse_level(text: str) -> str | int:
+    if text == "all":
+        return text
+    if not text.isdigit():
+        msg = f"--level must be a level number (0, 1, ...) or 'all', got {text!r}"
+        raise InvalidInputError(msg)
+    return int(text)
+
+
+def _run_render(args: argparse.Namespace) -> int:
+    from .io import check_output_path
+    from .render import load_result, save_png
+
+    check_output_path(args.output, overwrite=args.overwrite)
+    options = dict(levels=_parse_level(args.level), views=[v.strip() for v in args.views.split(",")],
+                   frame=args.frame, size=None if args.size is None else _parse_size(args.size),
+                   max_points=args.max_points,
+                   random_state=args.seed, title=args.result.name)
+    points, tree = load_result(args.result, tree=args.tree)
+    save_png(args.output, points, tree, overwrite=args.overwrite, **options)
+    print(f"{args.result}: {len(points)} points, {tree.max_depth} levels -> {args.output}")
+    return 0
+
+
+def _run_view(args: argparse.Namespace) -> int:
+    from .io import check_output_path
+    from .render import load_result
+    from .viewer import write_html
+
+    check_output_path(args.output, overwrite=args.overwrite)
+    points, tree = load_result(args.result, tree=args.tree)
+    write_html(args.output, points, tree, overwrite=args.overwrite, max_points=args.max_points,
+               random_state=args.seed, title=args.result.name)
+    print(f"{args.result}: {len(points)} points, {tree.max_depth} levels -> {args.output}")
+    return 0
 
 
 def _decompose_file(args: argparse.Namespace, source: Path, outputs: dict[str, Path | None]) -> tuple:
@@ -130,10 +279,12 @@ def _decompose_file(args: argparse.Namespace, source: Path, outputs: dict[str, P
 
 def _run_decompose(args: argparse.Namespace) -> int:
     outputs = {"output": args.output, "labels": args.labels, "tree": args.tree,
-               "face_labels": args.face_labels}
+               "face_labels": args.face_labels, "png": args.png, "html": args.html}
     if all(v is None for v in outputs.values()):
         log.warning("no output requested (-o, --labels, --tree or --face-labels): the result is not saved")
     data, result, seconds = _decompose_file(args, args.input, outputs)
+    _write_views(result, data.points, args.png, args.html, overwrite=args.overwrite, required=True,
+                 title=args.input.name)
     print(f"{args.input}: {len(data.points)} points, {result.n_parts} parts, "
           f"{result.max_depth} levels, {seconds:.2f} s")
     return 0
@@ -156,10 +307,63 @@ def _run_demo(args: argparse.Namespace) -> int:
 
     out = args.output_dir
     out.mkdir(parents=True, exist_ok=True)
-    outputs = {"output": out / "demo_parts.ply", "labels": out / "demo_labels.txt", "tree": out / "demo_tree.json"}
+    outputs = {"output": out / "demo_parts.ply", "labels": out / "demo_labels.txt",
+               "tree": out / "demo_tree.json", "png": out / "demo_levels.png",
+               "html": out / "demo_viewer.html"}
     data, result, seconds = _decompose_file(args, demo_path(), outputs)
-    print(f"demo: wrote {', '.join(str(p) for p in outputs.values())}")
+    views = _write_views(result, data.points, outputs["png"], outputs["html"], overwrite=args.overwrite,
+                         required=False, title="pointparts demo: quadruped")
+    written = [outputs[k] for k in ("output", "labels", "tree")] + views
+    print(f"demo: wrote {', '.join(str(p) for p in written)}")
     print(f"demo: {len(data.points)} points, {result.n_parts} parts, {seconds:.2f} s")
+    return 0
+
+
+def _parse_options(items: Sequence[str]) -> dict:
+    """``NAME=VALUE`` strings to keyword arguments (ints, floats, true/false/none, else text)."""
+    out: dict = {}
+    for item in items:
+        name, sep, text = item.partition("=")
+        if not sep or not name.strip():
+            msg = f"--set takes NAME=VALUE, got {item!r}"
+            raise InvalidInputError(msg)
+        value: object = text
+        low = text.strip().lower()
+        if low in ("true", "false", "none"):
+            value = {"true": True, "false": False, "none": None}[low]
+        else:
+            for kind in (int, float):
+                try:
+                    value = kind(text)
+                    break
+                except ValueError:
+                    continue
+        out[name.strip().replace("-", "_")] = value
+    return out
+
+
+def _run_benchmark(args: argparse.Namespace) -> int:
+    from rich.console import Console
+
+    from .benchmark import run_benchmark
+
+    options = _method_kwargs(args)
+    options.pop("n_parts")
+    seed = options.pop("random_state")
+    options.update(_parse_options(args.options))
+    if args.report is not None and not args.overwrite:
+        for name in ("models.csv", "report.md"):
+            if (args.report / name).exists():
+                msg = f"{args.report / name} exists; use --overwrite to replace it"
+                raise FileExistsError(msg)
+    result = run_benchmark(args.data, ids=args.ids, n_points=args.points, parts=args.parts,
+                           use_normals=not args.no_normals, weighting=args.weighting, counts=args.counts,
+                           method_options=options, random_state=seed, jobs=args.jobs)
+    Console().print(result.summary_table())
+    print(f"benchmark: {len(result.models)} models in {result.seconds:.1f} s")
+    if args.report is not None:
+        paths = result.write_report(args.report, overwrite=args.overwrite)
+        print(f"benchmark: wrote {', '.join(str(p) for p in paths)}")
     return 0
 
 

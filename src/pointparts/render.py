@@ -18,17 +18,17 @@ from typing import Any
 import numpy as np
 
 from ._validation import check_int, check_labels, check_option, check_points, check_random_state
-from .errors import InvalidInputError, MissingDependencyError
+from .errors import FileFormatError, InvalidInputError, MissingDependencyError
 from .result import Decomposition, PartTree
 
-__all__ = ["VIEWS", "render_levels", "save_png", "tree_from_levels", "view_basis"]
+__all__ = ["VIEWS", "load_result", "render_levels", "save_png", "tree_from_levels", "view_basis"]
 
 log = logging.getLogger(__name__)
 
 VIEWS = ("front", "back", "left", "right", "top", "bottom")
 """Names of the views, see :func:`view_basis`."""
 
-FRAMES = ("principal", "world")
+FRAMES = ("box", "principal", "world")
 
 # (right, up, toward the camera) as signed indices into the frame axes (a1, a2, a3); every
 # triple is right-handed (right x up = toward), so no view is a mirror image.
@@ -55,21 +55,38 @@ def _require_matplotlib() -> Any:
     return Figure, FigureCanvasAgg
 
 
+def _box_axes(points: np.ndarray) -> np.ndarray | None:
+    """Axes of the minimum-volume oriented bounding box (trimesh), longest first."""
+    from scipy.spatial import QhullError
+    from trimesh.bounds import oriented_bounds
+
+    try:
+        to_origin, extents = oriented_bounds(points, angle_digits=1)
+    except (ValueError, QhullError):
+        return None  # degenerate (collinear) clouds: fall back to principal axes
+    order = np.argsort(-np.asarray(extents), kind="stable")
+    return np.asarray(to_origin)[:3, :3][order]
+
+
 def _frame_axes(points: np.ndarray, frame: str) -> np.ndarray:
     """Rows a1, a2, a3 of the drawing frame: a right-handed orthonormal basis."""
     if frame == "world":
         return np.eye(3)
     centred = points - points.mean(axis=0)
-    _, vecs = np.linalg.eigh(centred.T @ centred)
-    axes = vecs[:, ::-1].T.copy()  # largest spread first
+    axes = _box_axes(points) if frame == "box" and len(points) >= 4 else None
+    if axes is None:
+        _, vecs = np.linalg.eigh(centred.T @ centred)
+        axes = vecs[:, ::-1].T.copy()  # largest spread first
+    axes = np.array(axes, dtype=np.float64)
     for i in (0, 1):
-        # Fix the sign by the third moment (the heavier tail points to +), else by the
-        # largest component; either way it does not depend on the order of the points.
+        # Fix the sign so that the long thin side of the cloud (legs, a handle) points to
+        # -a (down, left): third moment <= 0; else by the largest component. Neither
+        # depends on the order of the points.
         coord = centred @ axes[i]
         skew = float(np.mean(coord**3))
         scale = float(np.mean(coord**2)) ** 1.5 + 1e-300
         if abs(skew) / scale > 1e-6:
-            sign = np.sign(skew)
+            sign = -np.sign(skew)
         else:
             sign = np.sign(axes[i][np.argmax(np.abs(axes[i]))])
         axes[i] *= sign
@@ -77,22 +94,24 @@ def _frame_axes(points: np.ndarray, frame: str) -> np.ndarray:
     return axes
 
 
-def view_basis(points: Any, view: str, *, frame: str = "principal") -> np.ndarray:
+def view_basis(points: Any, view: str, *, frame: str = "box") -> np.ndarray:
     """Screen axes of a named view: rows right, up and toward the camera.
 
     Parameters
     ----------
     points : (n, 3) float64
-        The cloud; only used when ``frame="principal"``.
+        The cloud; not used when ``frame="world"``.
     view : {"front", "back", "left", "right", "top", "bottom"}
         "front" looks at the plane of the first two frame axes a1 (to the right) and
         a2 (up) from the +a3 side; "back" from the -a3 side; "left" and "right" from the
         -a1 and +a1 sides; "top" and "bottom" from the +a2 and -a2 sides.
-    frame : {"principal", "world"}, default="principal"
-        "principal": a1, a2, a3 are the principal axes of the cloud, largest spread first
-        (so "front" shows the two largest extents; signs fixed by the skew of the cloud
-        along each axis, a3 = a1 x a2), which gives the same pictures whatever the pose of
-        the input. "world": a1, a2, a3 = x, y, z (y up, the OFF/OpenGL convention).
+    frame : {"box", "principal", "world"}, default="box"
+        "box": a1, a2, a3 are the axes of the cloud's minimum-volume oriented bounding box
+        (trimesh's ``oriented_bounds``), longest first, so "front" shows the two largest
+        extents; "principal": the principal axes (PCA), largest spread first. For both,
+        the signs of a1 and a2 are chosen so that the long thin side of the cloud points
+        left and down (third moment <= 0), and a3 = a1 x a2; the pictures do not depend on
+        the pose of the input. "world": a1, a2, a3 = x, y, z (y up).
 
     Returns
     -------
@@ -193,6 +212,90 @@ def tree_from_levels(levels: Any) -> PartTree:
     )
 
 
+def load_result(
+    path: str | os.PathLike[str], *, tree: str | os.PathLike[str] | None = None
+) -> tuple[np.ndarray, PartTree]:
+    """Read the points and part tree of a saved decomposition.
+
+    Parameters
+    ----------
+    path : str or PathLike
+        A point file written by ``pointparts decompose -o`` (its ``level_<d>`` properties,
+        or failing that its ``label`` property, give the hierarchy), or with ``tree`` any
+        point cloud that :func:`pointparts.io.read_points` reads.
+    tree : str or PathLike, default=None
+        Part-tree JSON written by ``pointparts decompose --tree``; it is used instead of
+        the label properties (and keeps the tree's own node ids and colours).
+
+    Returns
+    -------
+    points : (n, 3) float64
+    tree : PartTree
+
+    Raises
+    ------
+    InvalidInputError
+        If the file has no hierarchy and no ``tree`` is given, the levels do not nest, or
+        the tree does not have one entry per point.
+    FileFormatError
+        If a file is malformed (as :func:`pointparts.io.read_points`).
+
+    Examples
+    --------
+    >>> import tempfile
+    >>> from pointparts.io import PointCloudData, write_points
+    >>> pts = np.arange(36.0).reshape(12, 3)
+    >>> lv = {"level_0": np.zeros(12, np.int32), "level_1": (np.arange(12) > 5).astype(np.int32)}
+    >>> with tempfile.TemporaryDirectory() as tmp:
+    ...     write_points(Path(tmp) / "r.ply", PointCloudData(pts, attributes=lv))
+    ...     points, tree = load_result(Path(tmp) / "r.ply")
+    >>> points.shape, tree.labels_at_depth(1).tolist()
+    ((12, 3), [0, 0, 0, 0, 0, 0, 1, 1, 1, 1, 1, 1])
+    """
+    import json
+
+    from .io import read_points
+
+    data = read_points(path)
+    name = os.fspath(path)
+    if tree is not None:
+        tree_name = os.fspath(tree)
+        try:
+            with open(tree, encoding="utf-8") as fh:
+                content = json.load(fh)
+        except json.JSONDecodeError as exc:
+            msg = f"{tree_name}: not valid JSON ({exc})"
+            raise FileFormatError(msg) from None
+        try:
+            part_tree = PartTree.from_dict(content)
+        except InvalidInputError as exc:
+            msg = f"{tree_name}: {exc}"
+            raise InvalidInputError(msg) from None
+        if part_tree.n_points != data.n_points:
+            msg = (f"{tree_name}: the tree describes {part_tree.n_points} points "
+                   f"but {name} has {data.n_points}")
+            raise InvalidInputError(msg)
+        return data.points, part_tree
+    attrs = data.attributes
+    depths = sorted(int(k[6:]) for k in attrs if k.startswith("level_") and k[6:].isdigit())
+    if depths:
+        if depths != list(range(depths[0], depths[0] + len(depths))) or depths[0] > 1:
+            msg = f"{name}: level properties must be consecutive from level_0 or level_1, got {depths}"
+            raise InvalidInputError(msg)
+        rows = np.stack([attrs[f"level_{d}"] for d in depths])
+    elif "label" in attrs:
+        rows = np.asarray(attrs["label"])[None, :]
+    else:
+        msg = (f"{name}: no 'level_<d>' or 'label' property, so no parts to show; "
+               "pass the part tree JSON (--tree) or a file written by 'pointparts decompose -o'")
+        raise InvalidInputError(msg)
+    try:
+        return data.points, tree_from_levels(rows)
+    except InvalidInputError as exc:
+        msg = f"{name}: {exc}"
+        raise InvalidInputError(msg) from None
+
+
 def _check_levels(levels: Any, max_depth: int) -> list[int]:
     if isinstance(levels, str):
         check_option(levels, ("all",), name="levels")
@@ -264,7 +367,7 @@ def _marker_area(spacing: float, px_per_unit: float) -> float:
     The diameter is a multiple of the nearest-neighbour spacing of the drawn points, which
     (in an orthographic view) does not depend on the direction of view.
     """
-    diameter = float(np.clip(2.4 * spacing * px_per_unit, 1.0, 14.0)) if spacing > 0 else 6.0
+    diameter = float(np.clip(3.0 * spacing * px_per_unit, 1.0, 14.0)) if spacing > 0 else 6.0
     return (diameter * 72.0 / _DPI) ** 2
 
 
@@ -275,8 +378,8 @@ def render_levels(
     membership: Any = None,
     levels: str | int | Sequence[int] = "all",
     views: Sequence[str] = ("front", "back"),
-    frame: str = "principal",
-    size: tuple[int, int] = (1200, 1000),
+    frame: str = "box",
+    size: tuple[int, int] | None = None,
     max_points: int = 40_000,
     random_state: int | np.random.Generator | None = 0,
     title: str | None = None,
@@ -305,10 +408,11 @@ def render_levels(
         object was not split).
     views : sequence of str, default=("front", "back")
         Any of "front", "back", "left", "right", "top", "bottom"; see :func:`view_basis`.
-    frame : {"principal", "world"}, default="principal"
+    frame : {"box", "principal", "world"}, default="box"
         Axes the views are defined in; see :func:`view_basis`.
-    size : (int, int), default=(1200, 1000)
-        Width and height of the picture in pixels (at 100 dpi).
+    size : (int, int), default=None
+        Width and height of the picture in pixels (at 100 dpi). Default: 420 pixels per
+        view, and per row a height that follows the shape of the first view.
     max_points : int, default=40000
         Above this many points a random subsample (the same in every panel) is drawn;
         the result itself is never subsampled.
@@ -321,6 +425,7 @@ def render_levels(
     -------
     matplotlib.figure.Figure
         A figure on an Agg canvas (no display needed) of exactly ``size`` pixels.
+        The level rows come first, then the probability row.
 
     Raises
     ------
@@ -359,7 +464,8 @@ def render_levels(
     for view in views:
         check_option(view, VIEWS, name="views")
     check_option(frame, FRAMES, name="frame")
-    width, height = _check_size(size)
+    if size is not None:
+        size = _check_size(size)
     max_points = check_int(max_points, name="max_points", minimum=1)
     rng = check_random_state(random_state)
     Figure, FigureCanvasAgg = _require_matplotlib()
@@ -381,6 +487,12 @@ def render_levels(
     if member is not None:
         rows.append(("first split: P(most likely part)", member[keep].max(axis=1)))
 
+    bases = [np.array([sign * axes3[i] for sign, i in _VIEW_AXES[view]]) for view in views]
+    if size is None:
+        extent = np.ptp(centred @ bases[0][:2].T, axis=0)
+        aspect = float(np.clip(extent[1] / max(float(extent[0]), 1e-12), 0.4, 1.5))
+        size = (420 * len(views), int(len(rows) * (420 * aspect + 40) + (40 if title else 0)))
+    width, height = size
     fig = Figure(figsize=(width / _DPI, height / _DPI), dpi=_DPI, layout="constrained")
     FigureCanvasAgg(fig)
     grid = fig.subplots(len(rows), len(views), squeeze=False)
@@ -389,8 +501,7 @@ def render_levels(
     panel_h = height / len(rows) * 0.82
     spacing = _point_spacing(centred)
     projected = []
-    for view in views:
-        basis = np.array([sign * axes3[i] for sign, i in _VIEW_AXES[view]])
+    for basis in bases:
         screen = centred @ basis.T
         order = np.argsort(screen[:, 2], kind="stable")  # far first, near last
         span = np.ptp(screen[:, :2], axis=0)
@@ -452,14 +563,14 @@ def save_png(
     Returns
     -------
     Path
-        The file written, of exactly ``size`` pixels.
+        The file written (through a temporary file renamed into place), of exactly
+        ``size`` pixels.
 
     Raises
     ------
-    FileExistsError
-        If ``path`` exists and ``overwrite`` is False.
     InvalidInputError
-        As :func:`render_levels`.
+        As :func:`render_levels`; also if ``path`` exists and ``overwrite`` is False, or its
+        folder does not exist (checked before drawing).
     MissingDependencyError
         If matplotlib is not installed (``pip install pointparts[render]``).
 
@@ -473,11 +584,11 @@ def save_png(
     ...     out.stat().st_size > 0
     True
     """
-    path = Path(path)
-    if path.exists() and not overwrite:
-        msg = f"{path}: file exists (use overwrite=True / --overwrite to replace it)"
-        raise FileExistsError(msg)
+    from .io._atomic import atomic_output, check_output_path
+
+    path = check_output_path(path, overwrite=overwrite)
     fig = render_levels(points, tree, **kwargs)
-    fig.savefig(path, dpi=_DPI, format="png", facecolor="white")
+    with atomic_output(path, overwrite=overwrite) as fh:
+        fig.savefig(fh, dpi=_DPI, format="png", facecolor="white")
     log.info("wrote %s", path)
     return path

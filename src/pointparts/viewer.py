@@ -220,10 +220,9 @@ def write_html(
 
     Raises
     ------
-    FileExistsError
-        If ``path`` exists and ``overwrite`` is False.
     InvalidInputError
-        As :func:`viewer_figure`.
+        As :func:`viewer_figure`; also if ``path`` exists and ``overwrite`` is False, or its
+        folder does not exist (checked before the page is built).
     MissingDependencyError
         If plotly is not installed (``pip install pointparts[viewer]``).
 
@@ -238,16 +237,16 @@ def write_html(
     ...     "level 1: 2 parts" in out.read_text(encoding="utf-8")
     True
     """
-    path = Path(path)
-    if path.exists() and not overwrite:
-        msg = f"{path}: file exists (use overwrite=True / --overwrite to replace it)"
-        raise FileExistsError(msg)
+    from .io._atomic import atomic_output, check_output_path
+
+    path = check_output_path(path, overwrite=overwrite)
     fig = viewer_figure(points, tree, max_points=max_points, **kwargs)
     _, pio = _require_plotly()
     page = pio.to_html(fig, include_plotlyjs=True, full_html=True, default_height="100vh",
                        config={"displaylogo": False, "responsive": True})
     page_title = html.escape(kwargs.get("title") or "pointparts decomposition")
     page = page.replace("<head>", f"<head><title>{page_title}</title><style>body{{margin:0}}</style>", 1)
-    path.write_text(page, encoding="utf-8")
+    with atomic_output(path, overwrite=overwrite) as fh:
+        fh.write(page.encode("utf-8"))
     log.info("wrote %s", path)
     return path
