@@ -360,7 +360,8 @@ def _run_benchmark(args: argparse.Namespace) -> int:
                            use_normals=not args.no_normals, weighting=args.weighting, counts=args.counts,
                            method_options=options, random_state=seed, jobs=args.jobs)
     Console().print(result.summary_table())
-    print(f"benchmark: {len(result.models)} models in {result.seconds:.1f} s")
+    print(f"benchmark: mean Rand Index error {result.mean()['ri']:.3f} (human vs human "
+          f"{result.mean('human')['ri']:.3f}) over {len(result.models)} models, {result.seconds:.1f} s")
     if args.report is not None:
         paths = result.write_report(args.report, overwrite=args.overwrite)
         print(f"benchmark: wrote {', '.join(str(p) for p in paths)}")
