@@ -21,7 +21,7 @@ from .._validation import check_int, check_labels
 from ..errors import FileFormatError, InvalidInputError
 from ..result import Decomposition, PartTree
 from ..sampling import face_normals, sample_surface
-from . import mesh, npy, pcd, ply, text
+from . import las, mesh, npy, pcd, ply, text
 from ._atomic import atomic_output, check_output_path
 from ._data import PointCloudData
 
@@ -42,7 +42,7 @@ log = logging.getLogger(__name__)
 MIN_POINTS = 10
 """Fewest points the decomposition can work with; :func:`read_points` refuses fewer."""
 
-_MODULES = (ply, text, mesh, pcd, npy)
+_MODULES = (ply, text, mesh, pcd, las, npy)
 _READERS: dict[str, Any] = {}
 _WRITERS: dict[str, Any] = {}
 for _mod in _MODULES:
@@ -89,8 +89,6 @@ def available_formats() -> dict[str, dict[str, Any]]:
             continue
         installed = True
         if extra == "las":
-            from . import las
-
             installed = las.laspy_available()
         out[ext] = {"description": desc, "read": ext in _READERS, "write": ext in _WRITERS,
                     "extra": extra, "installed": installed}
