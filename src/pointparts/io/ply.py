@@ -41,7 +41,7 @@ def _header_end(raw: bytes) -> int:
     return len(raw) if nl < 0 else nl + 1
 
 
-def _element_error(name: str, raw: bytes, ply_header: Any, exc: Any) -> FileFormatError:
+def _element_error(name: str, raw: bytes, exc: Any) -> FileFormatError:
     """Turn plyfile's element parse error into a message with the vertex count and offset."""
     element = getattr(exc, "element", None)
     el_name = getattr(element, "name", "?")
@@ -49,17 +49,18 @@ def _element_error(name: str, raw: bytes, ply_header: Any, exc: Any) -> FileForm
     row = getattr(exc, "row", None)
     start = _header_end(raw)
     what = str(exc).split(": ")[-1]
+    text = b"format ascii" in raw[:max(start, 0)]
     if "end-of-file" in what:
-        if ply_header is not None and ply_header.text:
-            msg = (f"{name}: the PLY header declares {count} {el_name} rows but the data ends "
-                   f"at row {row} (line {_line_of(raw, start) + (row or 0)})")
+        if text:
+            msg = (f"{name}: the PLY header declares {count} {el_name} rows but the data holds "
+                   f"only {row} (it ends after line {_line_of(raw, start) + (row or 0) - 1})")
         else:
             msg = (f"{name}: truncated binary PLY: the header declares {count} {el_name} rows "
                    f"but the data ends at row {row} (file ends at byte {len(raw)}, data starts "
                    f"at byte {start})")
         return FileFormatError(msg)
     where = f"row {row}"
-    if ply_header is not None and ply_header.text and row is not None:
+    if text and row is not None:
         where += f" (line {_line_of(raw, start) + row})"
     msg = f"{name}: malformed PLY {el_name} data at {where}: {what}"
     return FileFormatError(msg)
@@ -142,10 +143,8 @@ def read_ply(file: str | os.PathLike | IO[bytes]) -> PointCloudData:
     if not raw:
         msg = f"{name}: file is empty"
         raise FileFormatError(msg)
-    header = None
     try:
         data = plyfile.PlyData.read(io.BytesIO(raw))
-        header = data
         elements = {el.name: el for el in data.elements}
         if "vertex" not in elements:
             msg = f"{name}: PLY file has no 'vertex' element (found: {', '.join(elements) or 'none'})"
@@ -166,7 +165,7 @@ def read_ply(file: str | os.PathLike | IO[bytes]) -> PointCloudData:
         msg = f"{name}: not a valid PLY file: bad header{where}: {what}"
         raise FileFormatError(msg) from None
     except plyfile.PlyElementParseError as exc:
-        raise _element_error(name, raw, header, exc) from None
+        raise _element_error(name, raw, exc) from None
     except (plyfile.PlyParseError, ValueError, UnicodeDecodeError) as exc:
         msg = f"{name}: not a valid PLY file: {exc}"
         raise FileFormatError(msg) from None

@@ -4,7 +4,9 @@ One point per line, columns separated by whitespace or commas. Without a header 
 columns are ``x y z`` (3), ``x y z nx ny nz`` (6) and further columns become attributes
 ``field_<i>`` (``.pts`` files with 4 or 7 columns follow the Leica layout ``x y z
 intensity [r g b]``). A header line of column names (plain, or after ``#`` or ``//``) names
-the columns; lines starting with ``#`` or ``//`` are otherwise comments. A first line
+the columns (a comment line counts as the header only if it names ``x``, ``y`` and ``z``
+and has as many names as the data has columns); other lines starting with ``#`` or ``//``
+are comments. A first line
 holding a single integer is a point count (``.pts``) and must match the data.
 """
 
@@ -99,7 +101,9 @@ def read_text(file: str | os.PathLike | IO[bytes], *, pts: bool | None = None) -
             if not data_lines and header is None:
                 body = s.lstrip("#/").strip()
                 toks = [t for t in re.split(r"[\s,;]+", body) if t]
-                comment_header = toks if toks and not any(_is_number(t) for t in toks) else None
+                names = {t.lower() for t in toks}
+                # A comment is taken for a header only if it names the x, y, z columns.
+                comment_header = toks if {"x", "y", "z"} <= names else None
             continue
         if delim is None:
             delim = "," if "," in s else (";" if ";" in s else None)
