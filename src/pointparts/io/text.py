@@ -105,13 +105,13 @@ def read_text(file: str | os.PathLike | IO[bytes], *, pts: bool | None = None) -
                 # A comment is taken for a header only if it names the x, y, z columns.
                 comment_header = toks if {"x", "y", "z"} <= names else None
             continue
-        if delim is None:
+        if not data_lines:
             delim = "," if "," in s else (";" if ";" in s else None)
             tokens = _tokens(s, delim)
             if count is None and not data_lines and len(tokens) == 1 and re.fullmatch(r"\d+", tokens[0]):
-                count, count_line, delim = int(tokens[0]), no, None
+                count, count_line = int(tokens[0]), no
                 continue
-            if not all(_is_number(t) for t in tokens):
+            if header is None and not all(_is_number(t) for t in tokens):
                 header = [t.strip().strip('"').lower() for t in tokens]
                 continue
             if comment_header is not None and len(comment_header) == len(tokens):
