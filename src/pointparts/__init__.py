@@ -11,8 +11,10 @@ from .errors import (
     PointpartsError,
     PointpartsWarning,
 )
+from .render import load_result, render_levels, save_png, tree_from_levels
 from .result import Decomposition, PartTree, relabel_sequential
 from .sampling import MeshSample, sample_surface
+from .viewer import viewer_figure, write_html
 
 __version__ = "0.1.0"
 
@@ -28,6 +30,12 @@ __all__ = [
     "PointpartsWarning",
     "__version__",
     "datasets",
+    "load_result",
     "relabel_sequential",
+    "render_levels",
     "sample_surface",
+    "save_png",
+    "tree_from_levels",
+    "viewer_figure",
+    "write_html",
 ]

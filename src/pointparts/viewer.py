@@ -97,7 +97,8 @@ def viewer_figure(
     -------
     plotly.graph_objects.Figure
         One Scatter3d trace coloured by part; the drop-down restyles its colours and hover
-        data. The camera looks at the "front" view of :func:`pointparts.render.view_basis`.
+        data. The camera looks at the "front" view of :func:`pointparts.render.view_basis`
+        (``frame="box"``).
 
     Raises
     ------
@@ -161,7 +162,7 @@ def viewer_figure(
                     "hovertemplate": [template]}])
         for d, k, node, custom, template in per_level
     ]
-    axes = _frame_axes(pts, "principal")
+    axes = _frame_axes(pts, "box")
     eye = 1.8 * axes[2]
     fig = go.Figure(trace)
     annotations = []
