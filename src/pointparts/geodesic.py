@@ -1,0 +1,61 @@
+"""All-pairs shortest-path distances on the weighted neighbourhood graph (ALGORITHM §4)."""
+
+from __future__ import annotations
+
+import numpy as np
+from scipy.sparse import csr_array
+from scipy.sparse.csgraph import dijkstra
+
+from .neighborhood import connected_parts, symmetrize
+
+__all__ = ["geodesic_distances"]
+
+_ROWS_PER_CHUNK = 512
+
+
+def _shortest_paths(graph: csr_array, sources: np.ndarray, dtype: type) -> np.ndarray:
+    out = np.empty((len(sources), graph.shape[0]), dtype=dtype)
+    for start in range(0, len(sources), _ROWS_PER_CHUNK):
+        chunk = sources[start : start + _ROWS_PER_CHUNK]
+        out[start : start + len(chunk)] = dijkstra(graph, directed=True, indices=chunk)
+    return out
+
+
+def geodesic_distances(graph: csr_array, *, dtype: type = np.float32) -> np.ndarray:
+    """Shortest-path distances between all nodes, symmetrised by the minimum.
+
+    ``A[i, j] = min(d(i -> j), d(j -> i))`` over the directed graph (the paper's A). Where
+    neither direction has a path although i and j are in the same connected piece of the
+    undirected graph, the undirected distance is used; pairs in different pieces are +inf.
+
+    Parameters
+    ----------
+    graph : (m, m) csr_array
+        Directed graph with positive edge weights.
+    dtype : numpy dtype, default=float32
+        Precision of the result (float32 halves the memory of the m x m matrix).
+
+    Returns
+    -------
+    (m, m) ndarray
+        Symmetric, zero on the diagonal.
+
+    Examples
+    --------
+    >>> g = csr_array(np.array([[0, 1.0, 0], [0, 0, 2.0], [0, 0, 0]]))
+    >>> geodesic_distances(g, dtype=np.float64).tolist()
+    [[0.0, 1.0, 3.0], [1.0, 0.0, 2.0], [3.0, 2.0, 0.0]]
+    """
+    graph = csr_array(graph)
+    m = graph.shape[0]
+    dist = _shortest_paths(graph, np.arange(m), dtype)
+    np.minimum(dist, dist.T, out=dist)
+    _, part = connected_parts(graph)
+    missing = ~np.isfinite(dist)
+    missing &= part[:, None] == part[None, :]
+    if missing.any():
+        rows = np.flatnonzero(missing.any(axis=1))
+        undirected = _shortest_paths(symmetrize(graph), rows, dtype)
+        dist[rows] = np.where(missing[rows], undirected, dist[rows])
+        np.minimum(dist, dist.T, out=dist)
+    return dist
