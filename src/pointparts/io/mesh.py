@@ -164,7 +164,7 @@ def write_off(file: str | os.PathLike | IO[bytes], data: PointCloudData) -> None
 
 
 def read_trimesh(file: str | os.PathLike | IO[bytes], *, file_type: str | None = None) -> PointCloudData:
-    """Read an OBJ or STL mesh with trimesh (no merging or repair of vertices).
+    """Read an OBJ or STL mesh with trimesh (STL vertices are welded; nothing else is repaired).
 
     Parameters
     ----------
@@ -213,6 +213,9 @@ def read_trimesh(file: str | os.PathLike | IO[bytes], *, file_type: str | None =
     if not isinstance(loaded, trimesh.Trimesh) or len(loaded.vertices) == 0:
         msg = f"{name}: no mesh could be read from this {file_type.upper()} file"
         raise FileFormatError(msg)
+    if file_type == "stl":
+        # STL stores every triangle on its own: weld equal vertices so that they are shared.
+        loaded.merge_vertices()
     faces = np.asarray(loaded.faces, dtype=np.int64).reshape(-1, 3)
     return PointCloudData(points=np.asarray(loaded.vertices, dtype=np.float64).copy(),
                           faces=faces if len(faces) else None, source=name)
