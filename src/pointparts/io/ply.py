@@ -139,12 +139,27 @@ def read_ply(file: str | os.PathLike | IO[bytes]) -> PointCloudData:
     import plyfile
 
     name = source_name(file)
-    raw = _read_bytes(file)
-    if not raw:
-        msg = f"{name}: file is empty"
-        raise FileFormatError(msg)
+    if isinstance(file, (str, os.PathLike)):
+        # plyfile memory-maps binary data when given a path (fast); arrays are copied below.
+        source: Any = os.fspath(file)
+        if os.path.getsize(source) == 0:
+            msg = f"{name}: file is empty"
+            raise FileFormatError(msg)
+
+        def raw_bytes() -> bytes:
+            with open(source, "rb") as fh:
+                return fh.read()
+    else:
+        raw = file.read()
+        if not raw:
+            msg = f"{name}: file is empty"
+            raise FileFormatError(msg)
+        source = io.BytesIO(raw)
+
+        def raw_bytes() -> bytes:
+            return raw
     try:
-        data = plyfile.PlyData.read(io.BytesIO(raw))
+        data = plyfile.PlyData.read(source)
         elements = {el.name: el for el in data.elements}
         if "vertex" not in elements:
             msg = f"{name}: PLY file has no 'vertex' element (found: {', '.join(elements) or 'none'})"
@@ -165,7 +180,7 @@ def read_ply(file: str | os.PathLike | IO[bytes]) -> PointCloudData:
         msg = f"{name}: not a valid PLY file: bad header{where}: {what}"
         raise FileFormatError(msg) from None
     except plyfile.PlyElementParseError as exc:
-        raise _element_error(name, raw, exc) from None
+        raise _element_error(name, raw_bytes(), exc) from None
     except (plyfile.PlyParseError, ValueError, UnicodeDecodeError) as exc:
         msg = f"{name}: not a valid PLY file: {exc}"
         raise FileFormatError(msg) from None
@@ -195,6 +210,7 @@ def read_ply(file: str | os.PathLike | IO[bytes]) -> PointCloudData:
             continue
         attributes[c] = np.ascontiguousarray(vertex[c]).astype(vertex.dtype[c].newbyteorder("="))
     faces = None if face_data is None else _triangulate(name, face_data, len(points))
+    del data, vertex, face_data  # release the memory map
     return PointCloudData(points=points, normals=normals, colors=colors, attributes=attributes,
                           faces=faces, source=name)
 

@@ -116,11 +116,20 @@ def read_text(file: str | os.PathLike | IO[bytes], *, pts: bool | None = None) -
                 continue
             if comment_header is not None and len(comment_header) == len(tokens):
                 header = [t.strip().strip('"').lower() for t in comment_header]
-        data_lines.append(s)
-        line_nos.append(no)
-    if not data_lines:
+        first = no - 1
+        break
+    else:
         msg = f"{name}: no data lines (only comments or a header)"
         raise FileFormatError(msg)
+    table = _fast_table(lines[first:], delim, len(header) if header is not None else None, count)
+    if table is not None:
+        return _columns(name, table, header, pts, None)
+    # Slow path, only for files that fail: find the line to blame.
+    for no, line in enumerate(lines[first:], start=first + 1):
+        s = line.strip()
+        if s and not (s.startswith("#") or s.startswith("//")):
+            data_lines.append(s)
+            line_nos.append(no)
     ncols = np.fromiter((len(_tokens(s, delim)) for s in data_lines), dtype=np.int64, count=len(data_lines))
     expected = len(header) if header is not None else int(ncols[0])
     bad = np.flatnonzero(ncols != expected)
@@ -147,6 +156,20 @@ def read_text(file: str | os.PathLike | IO[bytes], *, pts: bool | None = None) -
     return _columns(name, table, header, pts, line_nos)
 
 
+def _fast_table(lines: list[str], delim: str | None, n_header: int | None,
+                count: int | None) -> np.ndarray | None:
+    """numpy's C parser on the data lines; None when anything is off (the slow path explains)."""
+    try:
+        table = np.loadtxt(lines, delimiter=delim, ndmin=2, dtype=np.float64, comments=("#", "//"))
+    except ValueError:
+        return None
+    if table.shape[1] < 3 or (n_header is not None and table.shape[1] != n_header):
+        return None
+    if (count is not None and count != len(table)) or not np.isfinite(table[:, :3]).all():
+        return None
+    return table
+
+
 def _tokens(line: str, delim: str | None) -> list[str]:
     if delim is None:
         return _SPLIT_WS.split(line.strip())
@@ -154,7 +177,7 @@ def _tokens(line: str, delim: str | None) -> list[str]:
 
 
 def _columns(name: str, table: np.ndarray, header: list[str] | None, pts: bool,
-             line_nos: list[int]) -> PointCloudData:
+             line_nos: list[int] | None) -> PointCloudData:
     ncol = table.shape[1]
     if header is None:
         if pts and ncol in (4, 7):
@@ -175,7 +198,8 @@ def _columns(name: str, table: np.ndarray, header: list[str] | None, pts: bool,
     bad = ~np.isfinite(points).all(axis=1)
     if bad.any():
         i = int(np.flatnonzero(bad)[0])
-        msg = f"{name}: line {line_nos[i]}: point {i} has a NaN or infinite coordinate"
+        where = f"line {line_nos[i]}: " if line_nos is not None else ""
+        msg = f"{name}: {where}point {i} has a NaN or infinite coordinate"
         raise FileFormatError(msg)
     used = {"x", "y", "z"}
     normals = None
