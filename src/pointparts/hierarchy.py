@@ -52,9 +52,9 @@ class SplitOptions:
         radians (see ``min_crease_edges`` and ``crease_fraction``); mean distance in the part
         below ``tau_avg`` times that of the whole object.
     tau_cut : float
-        With automatic stopping, a child whose cut edges have a mean angular distance below
-        ``tau_cut`` times the graph's mean is merged back into its neighbour: the cut did not
-        follow a crease.
+        With automatic stopping, a child whose cut edges have a mean concave angular distance
+        below ``tau_cut`` times the graph's mean angular distance is merged back into its
+        neighbour: the cut did not follow a concave crease.
     min_crease_edges, crease_fraction : int, float
         A part has a concave crease when at least ``max(min_crease_edges, crease_fraction ·
         its edge count)`` of its edges are concave and sharper than ``tau_ang``.
@@ -127,9 +127,9 @@ class _Builder:
         upper = coo.row < coo.col
         self.ei, self.ej = coo.row[upper], coo.col[upper]
         cos = np.clip(np.einsum("ij,ij->i", normals[self.ei], normals[self.ej]), -1.0, 1.0)
-        self.edge_ang = np.asarray(self.angular[self.ei, self.ej]).ravel()
-        sharp = np.arccos(cos) > opts.tau_ang
-        self.crease = sharp & (np.asarray(csr_array(concave)[self.ei, self.ej]).ravel() != 0)
+        is_concave = np.asarray(csr_array(concave)[self.ei, self.ej]).ravel() != 0
+        self.concave_ang = np.where(is_concave, np.asarray(self.angular[self.ei, self.ej]).ravel(), 0.0)
+        self.crease = is_concave & (np.arccos(cos) > opts.tau_ang)
         self.parent: list[int] = [-1]
         self.depth: list[int] = [0]
         self.rep: list[int] = [self._medoid(np.arange(m))]
@@ -179,38 +179,37 @@ class _Builder:
         return float(block.mean(dtype=np.float64)) < self.opts.tau_avg * self.mean_dist
 
     def merge_uncreased(self, members: np.ndarray, labels: np.ndarray) -> np.ndarray:
-        """Merge children not cut off along a crease into the neighbour they share most edges with.
+        """Merge neighbouring children whose common boundary is not a concave crease.
 
-        A child's cut quality is the mean angular distance over the edges leaving it to the
-        other children, relative to the mean over the whole graph; below ``tau_cut`` the cut
-        runs through smooth surface and the child is merged back.
+        The quality of the boundary between two children is the mean concave angular
+        distance (convex edges count 0) over the edges joining them, relative to the mean
+        angular distance of the whole graph. While the weakest boundary scores below
+        ``tau_cut``, its two children are merged.
         """
         labels = labels.copy()
         full = np.full(len(self.A), -1)
         full[members] = labels
         li, lj = full[self.ei], full[self.ej]
         cross = (li >= 0) & (lj >= 0) & (li != lj)
-        ci, cj, ang = li[cross], lj[cross], self.edge_ang[cross]
+        lo = np.minimum(li[cross], lj[cross])
+        hi = np.maximum(li[cross], lj[cross])
+        ang = self.concave_ang[cross]
         scale = self.mean_angular if self.mean_angular > 0 else 1.0
-        while True:
-            present = np.unique(labels)
-            if len(present) < 2:
-                return labels
-            scores = {}
-            for c in present:
-                out = (ci == c) | (cj == c)
-                scores[c] = float(ang[out].mean()) / scale if out.any() else np.inf
-            worst = min(scores, key=scores.get)
-            if scores[worst] >= self.opts.tau_cut:
-                return labels
-            out_i, out_j = ci == worst, cj == worst
-            other = np.concatenate([cj[out_i], ci[out_j]])
-            target = int(np.bincount(other).argmax())
-            labels[labels == worst] = target
-            ci[ci == worst] = target
-            cj[cj == worst] = target
-            keep = ci != cj
-            ci, cj, ang = ci[keep], cj[keep], ang[keep]
+        while lo.size:
+            pairs, inverse = np.unique(np.stack([lo, hi], axis=1), axis=0, return_inverse=True)
+            inverse = inverse.ravel()
+            score = np.bincount(inverse, weights=ang) / np.bincount(inverse) / scale
+            weakest = int(np.argmin(score))
+            if score[weakest] >= self.opts.tau_cut:
+                break
+            keep, gone = pairs[weakest]
+            labels[labels == gone] = keep
+            lo[lo == gone] = keep
+            hi[hi == gone] = keep
+            lo, hi = np.minimum(lo, hi), np.maximum(lo, hi)
+            stay = lo != hi
+            lo, hi, ang = lo[stay], hi[stay], ang[stay]
+        return labels
 
     def split(self, node: int, limit: int, automatic: bool) -> list[int]:
         """Split ``node``; return its children (empty when it stays whole)."""

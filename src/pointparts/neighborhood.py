@@ -118,7 +118,7 @@ def delaunay_graph(points: np.ndarray, normals: np.ndarray | None = None, *, n_n
             axis = np.linalg.eigh(local.T @ local)[1][:, 0]
         flat = local @ _tangent_basis(axis).T
         ring = nb
-        if k >= 3:
+        if len(nb) >= 3:
             try:
                 tri = Delaunay(flat)
                 indptr, neighbours = tri.vertex_neighbor_vertices
