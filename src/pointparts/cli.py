@@ -33,7 +33,8 @@ def _add_decompose_options(p: argparse.ArgumentParser, *, parts: bool = True) ->
     g.add_argument("--boundary", choices=("mincut", "argmax"), default="mincut",
                    help="boundary refinement inside the fuzzy band (default: mincut)")
     g.add_argument("--delta", type=float, default=0.02, metavar="X",
-                   help="stopping threshold of the splits (default: 0.02)")
+                   help="weight of the geodesic term against the angular term in the edge "
+                        "distance, the paper's delta (default: 0.02)")
     g.add_argument("--eta-convex", type=float, default=0.1, metavar="X",
                    help="weight of the angular term on convex edges (default: 0.1)")
     g.add_argument("--eta-concave", type=float, default=1.0, metavar="X",
