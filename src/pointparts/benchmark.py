@@ -37,6 +37,7 @@ from pathlib import Path
 from typing import Any
 
 import numpy as np
+import scipy.sparse as sp
 from scipy.spatial import cKDTree
 
 from ._validation import check_int, check_option
@@ -372,10 +373,27 @@ def _mean_scores(rows: list[dict[str, float]]) -> dict[str, float]:
     return out
 
 
-def _score(cd: CutDiscrepancy, labels: np.ndarray, cut: Any, reference: np.ndarray, ref_cut: Any,
-           weights: np.ndarray | None) -> dict[str, float]:
-    scores = segmentation_scores(labels, reference, weights=weights)
-    scores["cd"] = cd.discrepancy(cut, ref_cut)
+@dataclass(frozen=True)
+class _Labelling:
+    """A face labelling prepared once for many comparisons: codes 0..k-1 and its cut."""
+
+    labels: np.ndarray
+    codes: np.ndarray
+    k: int
+    cut: Any
+
+    @classmethod
+    def make(cls, labels: np.ndarray, cd: CutDiscrepancy) -> _Labelling:
+        _, codes = np.unique(labels, return_inverse=True)
+        codes = codes.ravel()
+        return cls(labels, codes, int(codes.max()) + 1, cd.cut(labels))
+
+
+def _score(cd: CutDiscrepancy, a: _Labelling, b: _Labelling, weights: np.ndarray | None) -> dict[str, float]:
+    counts = np.bincount(a.codes * b.k + b.codes, weights=weights, minlength=a.k * b.k)
+    table = sp.csr_array(counts.reshape(a.k, b.k).astype(np.float64))
+    scores = segmentation_scores(a.labels, b.labels, weights=weights, table=table)
+    scores["cd"] = cd.discrepancy(a.cut, b.cut)
     return scores
 
 
@@ -462,14 +480,12 @@ def evaluate_model(
     weights = area if weighting == "area" and area.sum() > 0 else None
 
     cd = CutDiscrepancy.from_mesh(vertices, faces)
-    cut = cd.cut(labels)
-    human_cuts = [cd.cut(h) for h in humans]
-    method = _mean_scores([_score(cd, labels, cut, h, hc, weights)
-                           for h, hc in zip(humans, human_cuts, strict=True)])
+    ours = _Labelling.make(labels, cd)
+    people = [_Labelling.make(h, cd) for h in humans]
+    method = _mean_scores([_score(cd, ours, h, weights) for h in people])
     per_person = []
-    for i, (h, hc) in enumerate(zip(humans, human_cuts, strict=True)):
-        others = [_score(cd, h, hc, g, gc, weights)
-                  for j, (g, gc) in enumerate(zip(humans, human_cuts, strict=True)) if j != i]
+    for i, h in enumerate(people):
+        others = [_score(cd, h, g, weights) for j, g in enumerate(people) if j != i]
         if others:
             per_person.append(_mean_scores(others))
     human = _mean_scores(per_person) if per_person else dict.fromkeys(METRICS, float("nan"))

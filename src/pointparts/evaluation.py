@@ -625,7 +625,9 @@ def cut_discrepancy_points(points: Any, a: Any, b: Any, *, n_neighbors: int = 8)
     return CutDiscrepancy.from_points(points, n_neighbors=n_neighbors)(a, b)
 
 
-def segmentation_scores(a: Any, b: Any, *, weights: Any = None) -> dict[str, float]:
+def segmentation_scores(
+    a: Any, b: Any, *, weights: Any = None, table: sp.sparray | None = None
+) -> dict[str, float]:
     """All region-based benchmark metrics of segmentation ``a`` against reference ``b``.
 
     Parameters
@@ -634,6 +636,8 @@ def segmentation_scores(a: Any, b: Any, *, weights: Any = None) -> dict[str, flo
         Segmentation and reference labels.
     weights : (n,) float, default=None
         Element measures (face areas); None counts every element once.
+    table : (ka, kb) sparse array, default=None
+        ``contingency_table(a, b, weights=weights)``, if already computed.
 
     Returns
     -------
@@ -653,7 +657,7 @@ def segmentation_scores(a: Any, b: Any, *, weights: Any = None) -> dict[str, flo
     {'ri': 0.5, 'rm': 0.25, 'rf': 0.25, 'hd': 0.25, 'gce': 0.25, 'lce': 0.125}
     """
     a, b, w = _labels_pair(a, b, weights)
-    table = _table(a, b, w)
+    table, _ = _get_table(a, b, w, table)
     rm, rf, hd = hamming_distance(a, b, weights=w, table=table)
     gce, lce = consistency_error(a, b, weights=w, table=table)
     return {
