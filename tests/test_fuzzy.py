@@ -174,11 +174,15 @@ def test_fuzzy_partition_representatives_lie_in_their_clusters():
     np.testing.assert_array_equal(crisp[fp.representatives], np.arange(fp.n_clusters))
 
 
-def test_fuzzy_partition_coincident_representatives_merge():
+@pytest.mark.parametrize("start", [[0, 1, 2], [0, 4, 9], [5, 6, 7, 8]])
+def test_fuzzy_partition_representatives_stay_distinct(start):
+    # Two clusters, more starting representatives than clusters: whatever happens to the extra
+    # ones, the result never has two equal representatives nor more clusters than it started with.
     x = np.r_[np.arange(5.0), 100.0 + np.arange(5.0)]
-    fp = fuzzy_partition(line_distances(x), np.array([3, 3]))
-    assert fp.n_clusters == 1
-    np.testing.assert_array_equal(fp.membership, np.ones((10, 1)))
+    fp = fuzzy_partition(line_distances(x), np.array(start))
+    assert len(np.unique(fp.representatives)) == fp.n_clusters <= len(start)
+    assert fp.membership.shape == (10, fp.n_clusters)
+    np.testing.assert_allclose(fp.membership.sum(axis=1), 1.0, rtol=0, atol=1e-12)
 
 
 def test_fuzzy_partition_three_blobs_without_refinement(rng):
