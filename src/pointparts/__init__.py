@@ -2,7 +2,8 @@
 
 from __future__ import annotations
 
-from . import datasets
+from . import datasets, evaluation, io
+from .decompose import PartDecomposer, decompose
 from .errors import (
     FileFormatError,
     InvalidInputError,
@@ -13,6 +14,7 @@ from .errors import (
 )
 from .render import load_result, render_levels, save_png, tree_from_levels
 from .result import Decomposition, PartTree, relabel_sequential
+from .io import PointCloudData, read_points, write_points
 from .sampling import MeshSample, sample_surface
 from .viewer import viewer_figure, write_html
 
@@ -25,12 +27,18 @@ __all__ = [
     "MeshSample",
     "MissingDependencyError",
     "NotFittedError",
+    "PartDecomposer",
     "PartTree",
+    "PointCloudData",
     "PointpartsError",
     "PointpartsWarning",
     "__version__",
     "datasets",
+    "decompose",
+    "evaluation",
+    "io",
     "load_result",
+    "read_points",
     "relabel_sequential",
     "render_levels",
     "sample_surface",
@@ -38,4 +46,5 @@ __all__ = [
     "tree_from_levels",
     "viewer_figure",
     "write_html",
+    "write_points",
 ]

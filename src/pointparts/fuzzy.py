@@ -125,8 +125,9 @@ def fuzzy_partition(distances: np.ndarray, representatives: np.ndarray, *, medoi
     """Fuzzy c-medoids clustering on a distance matrix (Katz & Tal 2003, §3.3).
 
     Alternates memberships from the representatives and representative updates
-    ``REP_j = argmin_x Σ_f P_j(f)^p · A(x, f)`` until the representatives stop changing (or
-    repeat, or two coincide, in which case their clusters merge). Optionally, memberships are
+    ``REP_j = argmin_x Σ_f P_j(f)^p · A(x, f)`` until the representatives stop changing, or
+    repeat; representatives that coincide merge their clusters, unless only one would be
+    left, in which case the last distinct set is kept. Optionally, memberships are
     then recomputed from the mean distance to each cluster's crisp members until those stop
     changing (Katz & Tal's stabiliser).
 
@@ -163,6 +164,8 @@ def fuzzy_partition(distances: np.ndarray, representatives: np.ndarray, *, medoi
         cost = distances @ (prob**medoid_power).astype(distances.dtype)
         new = np.argmin(cost, axis=0).astype(np.int64)
         _, first = np.unique(new, return_index=True)
+        if len(first) < 2:
+            break  # all representatives would coincide: keep the last distinct set
         new = new[np.sort(first)]  # coinciding representatives merge their clusters
         key = tuple(new.tolist())
         if np.array_equal(new, reps) or key in seen:

@@ -1,0 +1,164 @@
+"""End-to-end tests of decompose() and PartDecomposer on shapes with known parts."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from pointparts import InvalidInputError, NotFittedError, PartDecomposer, PointpartsWarning, datasets
+from pointparts.decompose import decompose
+from pointparts.evaluation import rand_index_error
+
+MAX_RI_ERROR = 0.05
+
+# Shapes the method does not yet recover within MAX_RI_ERROR (see the closing note of issue 2):
+# box-like parts joined to a thin slab, and the quadruped's legs with estimated normals.
+KNOWN_MISSES = {("table", True), ("table", False), ("quadruped", False)}
+
+
+@pytest.fixture(scope="module")
+def shapes():
+    return {name: datasets.make_shape(name, random_state=0) for name in
+            ("dumbbell", "snowman", "cross", "table", "quadruped", "ellipsoid")}
+
+
+@pytest.mark.parametrize("given", [True, False], ids=["normals-given", "normals-estimated"])
+@pytest.mark.parametrize("name", ["dumbbell", "snowman", "cross", "table", "quadruped"])
+def test_parts_are_recovered(shapes, name, given, request):
+    if (name, given) in KNOWN_MISSES:
+        request.applymarker(pytest.mark.xfail(strict=True, reason="not yet recovered, see issue 2 note"))
+    shape = shapes[name]
+    result = decompose(shape.points, shape.normals if given else None)
+    assert rand_index_error(result.labels, shape.labels) <= MAX_RI_ERROR
+
+
+@pytest.mark.parametrize("given", [True, False], ids=["normals-given", "normals-estimated"])
+def test_convex_ellipsoid_stays_whole(shapes, given):
+    shape = shapes["ellipsoid"]
+    result = decompose(shape.points, shape.normals if given else None)
+    assert result.n_parts == 1
+    assert result.max_depth == 0
+    assert result.membership is None
+
+
+@pytest.fixture(scope="module")
+def small():
+    return datasets.snowman(2500, random_state=5)
+
+
+@pytest.fixture(scope="module")
+def small_result(small):
+    return decompose(small.points, small.normals)
+
+
+def test_result_is_consistent(small, small_result):
+    r = small_result
+    n = len(small.points)
+    assert r.labels.shape == (n,) and r.labels.dtype == np.int64
+    # Labels are contiguous and numbered by first appearance in input order.
+    first = np.unique(r.labels, return_index=True)[1]
+    assert np.array_equal(np.sort(first), first) and np.array_equal(np.unique(r.labels), np.arange(r.n_parts))
+    assert np.array_equal(r.labels, r.labels_at_depth(r.max_depth))
+    assert r.tree.size[0] == n
+    for node in range(1, r.tree.n_nodes):
+        kids = r.tree.children(node)
+        if len(kids):
+            assert r.tree.size[kids].sum() == r.tree.size[node]
+    assert r.membership is not None and r.membership.shape[0] == n
+    np.testing.assert_allclose(r.membership.sum(axis=1), 1.0, atol=1e-9)
+    assert np.array_equal(r.patch[r.base_indices], np.arange(len(r.base_indices)))
+    assert r.level_labels().shape == (r.max_depth + 1, n)
+
+
+def test_same_seed_same_labels(small, small_result):
+    again = decompose(small.points, small.normals, random_state=0)
+    assert np.array_equal(again.labels, small_result.labels)
+
+
+def test_invariant_to_point_order(small, small_result):
+    perm = np.random.default_rng(11).permutation(len(small.points))
+    result = decompose(small.points[perm], small.normals[perm])
+    assert rand_index_error(result.labels, small_result.labels[perm]) == 0.0
+
+
+def test_invariant_to_rigid_motion_and_scale(small, small_result):
+    rng = np.random.default_rng(12)
+    q, _ = np.linalg.qr(rng.normal(size=(3, 3)))
+    q *= np.sign(np.linalg.det(q))
+    moved = 7.5 * small.points @ q.T + np.array([100.0, -3.0, 42.0])
+    result = decompose(moved, small.normals @ q.T)
+    assert rand_index_error(result.labels, small_result.labels) < 1e-3
+
+
+def test_float32_input(small, small_result):
+    result = decompose(small.points.astype(np.float32), small.normals.astype(np.float32))
+    assert rand_index_error(result.labels, small_result.labels) < 1e-2
+
+
+def test_n_parts_gives_exactly_that_many(small):
+    for k in (2, 4):
+        result = decompose(small.points, small.normals, n_parts=k)
+        assert result.n_parts == k
+
+
+def test_binary_mode_splits_in_two(small):
+    result = decompose(small.points, small.normals, mode="binary", n_parts=3)
+    assert result.n_parts == 3
+    assert all(len(result.tree.children(i)) in (0, 2) for i in range(result.tree.n_nodes))
+
+
+def test_max_depth_bounds_levels(small):
+    result = decompose(small.points, small.normals, n_parts=6, max_depth=1)
+    assert result.max_depth <= 1
+
+
+@pytest.mark.parametrize("option", [{"graph": "knn"}, {"boundary": "argmax"}, {"priority": "paper"},
+                                    {"medoid_power": 1.0, "average_refine": False}])
+def test_options_run_and_label_every_point(small, option):
+    result = decompose(small.points, small.normals, **option)
+    assert result.labels.shape == (len(small.points),)
+    assert result.labels.min() == 0
+
+
+def test_disconnected_pieces_are_separate_parts():
+    a = datasets.ellipsoid(1500, random_state=1, transform=False)
+    pts = np.vstack([a.points, a.points + [10.0, 0, 0]])
+    nrm = np.vstack([a.normals, a.normals])
+    result = decompose(pts, nrm)
+    assert result.n_parts == 2
+    assert np.array_equal(result.labels, np.repeat([0, 1], len(a.points)))
+
+
+def test_unreachable_n_parts_warns():
+    a = datasets.ellipsoid(60, random_state=1)
+    with pytest.warns(PointpartsWarning, match="n_parts"):
+        decompose(a.points, a.normals, n_parts=50)
+
+
+@pytest.mark.parametrize(("kwargs", "match"), [
+    ({"points": np.zeros((20, 2))}, r"points must have shape \(n, 3\)"),
+    ({"points": np.zeros((5, 3))}, "at least 10 points"),
+    ({"points": np.full((20, 3), np.nan)}, "non-finite"),
+    ({"normals": np.zeros((20, 3))}, "zero-length"),
+    ({"normals": np.ones((19, 3))}, "one row per point"),
+    ({"mode": "ternary"}, "mode must be one of"),
+    ({"graph": "voronoi"}, "graph must be one of"),
+    ({"n_parts": 0}, "n_parts must be at least 1"),
+    ({"delta": 2.0}, "delta must be"),
+    ({"boundary": "snap"}, "boundary must be one of"),
+])
+def test_invalid_input(kwargs, match):
+    rng = np.random.default_rng(0)
+    args = {"points": rng.random((20, 3)), "normals": None, **kwargs}
+    with pytest.raises(InvalidInputError, match=match):
+        decompose(args.pop("points"), args.pop("normals"), **args)
+
+
+def test_estimator(small, small_result):
+    est = PartDecomposer()
+    with pytest.raises(NotFittedError, match="not fitted"):
+        _ = est.labels_
+    assert est.get_params()["n_parts"] is None
+    labels = est.fit_predict(small.points, small.normals)
+    assert np.array_equal(labels, small_result.labels)
+    assert est.hierarchy_ is est.result_.tree
