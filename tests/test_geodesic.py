@@ -135,6 +135,7 @@ def test_result_is_symmetric_with_zero_diagonal_and_input_unchanged(rng):
     assert np.all(dist[rows, cols] <= dense[rows, cols] + 1e-12)
 
 
+@pytest.mark.filterwarnings("ignore:Graph has negative weights")
 @pytest.mark.xfail(strict=True, reason="geodesic_distances does not validate weights: a negative edge gives "
                                        "negative distances after a scipy UserWarning")
 def test_negative_weight_is_rejected():

@@ -1,0 +1,248 @@
+"""Time every stage of the pointparts pipeline on generated clouds of 100K and 1M points.
+
+Usage::
+
+    python benchmarks/bench_stages.py                       # 100K and 1M points, normals given
+    python benchmarks/bench_stages.py --sizes 100000        # one size
+    python benchmarks/bench_stages.py --no-normals          # normals estimated (adds that stage)
+
+For every size the cloud (``datasets.quadruped(n)``, sampled with exact outward normals) is
+generated once and saved to a temporary folder. Two fresh Python processes then load it: one
+times each stage separately with ``time.perf_counter`` (the same calls, in the same order, as
+``decompose``), the other runs ``decompose`` end to end. Each process reports its peak resident
+memory (``resource.getrusage(RUSAGE_SELF).ru_maxrss``, which covers numpy, scipy and PyMaxflow
+allocations alike), so the figures are not polluted by the generation or by the other run.
+
+Because the machine may be shared, every process also times a fixed baseline — all-pairs
+``scipy.sparse.csgraph.dijkstra`` on a fixed 3000-node weighted grid, the same kind of work as
+the shortest-path stage — and the table gives each time as a multiple of it. Those ratios are
+comparable across machines and across loads; the seconds are not.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import platform
+import resource
+import subprocess
+import sys
+import tempfile
+import time
+from pathlib import Path
+
+import numpy as np
+
+TARGETS = {100_000: 3.0, 1_000_000: 15.0}  # end-to-end seconds with normals given (issue 2)
+MEMORY_TARGET_MB = 2048.0
+
+
+# ----------------------------------------------------------------------------- worker side
+
+
+def peak_rss_mb() -> float:
+    """Peak resident memory of this process so far (ru_maxrss is in KiB on Linux, bytes on macOS)."""
+    peak = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss
+    return peak / 2**20 if sys.platform == "darwin" else peak / 1024
+
+
+def baseline_seconds(repeat: int = 3) -> float:
+    """Best time of an all-pairs Dijkstra on a fixed 60 x 50 grid with fixed random weights."""
+    from scipy.sparse import coo_array
+    from scipy.sparse.csgraph import dijkstra
+
+    rows, cols = 60, 50
+    node = np.arange(rows * cols).reshape(rows, cols)
+    a = np.concatenate([node[:, :-1].ravel(), node[:-1, :].ravel()])
+    b = np.concatenate([node[:, 1:].ravel(), node[1:, :].ravel()])
+    w = np.random.default_rng(0).uniform(0.5, 1.5, size=len(a))
+    graph = coo_array((np.r_[w, w], (np.r_[a, b], np.r_[b, a])), shape=(rows * cols,) * 2).tocsr()
+    best = np.inf
+    for _ in range(repeat):
+        start = time.perf_counter()
+        dijkstra(graph, directed=True)
+        best = min(best, time.perf_counter() - start)
+    return best
+
+
+class Clock:
+    """Records ``name -> seconds`` for the blocks timed with ``with clock("name"):``."""
+
+    def __init__(self) -> None:
+        self.times: dict[str, float] = {}
+
+    def __call__(self, name: str) -> Clock:
+        self._name = name
+        return self
+
+    def __enter__(self) -> None:
+        self._start = time.perf_counter()
+
+    def __exit__(self, *exc) -> None:
+        self.times[self._name] = time.perf_counter() - self._start
+
+
+def run_stages(points: np.ndarray, normals: np.ndarray | None) -> dict[str, float]:
+    """Each stage of ``decompose`` with its default options, timed on its own."""
+    from pointparts.distance import edge_distances
+    from pointparts.geodesic import geodesic_distances
+    from pointparts.hierarchy import SplitOptions, build_hierarchy
+    from pointparts.neighborhood import delaunay_graph, symmetrize
+    from pointparts.normals import estimate_normals
+    from pointparts.result import PartTree, relabel_sequential
+    from pointparts.simplify import simplify
+
+    clock = Clock()
+    with clock("centre and scale"):
+        centre = points.mean(axis=0)
+        local = (points - centre) / float(np.linalg.norm(points - centre, axis=1).max())
+    if normals is None:
+        with clock("normals (PCA + orient)"):
+            normals = estimate_normals(local)
+    with clock("simplify"):
+        base = simplify(local, n_base=3000)
+    bp, bn = local[base.indices], normals[base.indices]
+    with clock("graph (Delaunay)"):
+        graph = delaunay_graph(bp, bn, n_neighbors=22)
+    with clock("edge distances"):
+        edges = edge_distances(graph, bp, bn)
+    with clock("shortest paths"):
+        dist = geodesic_distances(edges.weights)
+    with clock("hierarchy"):
+        hier = build_hierarchy(dist, symmetrize(graph), symmetrize(edges.angular), symmetrize(edges.concave),
+                               bn, mean_angular=edges.mean_angular, options=SplitOptions())
+    with clock("label mapping"):
+        point_node = hier.base_node[base.patch]
+        size = np.bincount(point_node, minlength=len(hier.parent)).astype(np.int64)
+        for node in range(len(hier.parent) - 1, 0, -1):
+            size[hier.parent[node]] += size[node]
+        tree = PartTree(parent=hier.parent, depth=hier.depth, size=size,
+                        representative=base.indices[hier.representative], weight=hier.weight,
+                        point_node=point_node)
+        labels = relabel_sequential(point_node)
+    clock.times["n_parts"] = int(labels.max()) + 1
+    clock.times["n_levels"] = tree.max_depth + 1
+    return clock.times
+
+
+def run_end_to_end(points: np.ndarray, normals: np.ndarray | None) -> dict[str, float]:
+    from pointparts.decompose import decompose
+
+    start = time.perf_counter()
+    result = decompose(points, normals)
+    return {"decompose": time.perf_counter() - start, "n_parts": result.n_parts}
+
+
+def worker(path: str, mode: str, no_normals: bool) -> None:
+    """Child process: load the cloud, time, print one JSON line."""
+    data = np.load(path)
+    points = data["points"]
+    normals = None if no_normals else data["normals"]
+    base = baseline_seconds()
+    times = run_stages(points, normals) if mode == "stages" else run_end_to_end(points, normals)
+    print(json.dumps({"baseline": base, "times": times, "peak_rss_mb": peak_rss_mb()}))
+
+
+# ----------------------------------------------------------------------------- parent side
+
+
+def spawn(path: Path, mode: str, no_normals: bool) -> dict:
+    cmd = [sys.executable, __file__, "--worker", mode, "--cloud", str(path)]
+    if no_normals:
+        cmd.append("--no-normals")
+    out = subprocess.run(cmd, check=True, capture_output=True, text=True)
+    return json.loads(out.stdout.strip().splitlines()[-1])
+
+
+def machine() -> str:
+    import scipy
+
+    load = ", ".join(f"{x:.2f}" for x in os.getloadavg()) if hasattr(os, "getloadavg") else "n/a"
+    return (f"{platform.platform()} | {platform.machine()} {platform.processor() or ''}".rstrip()
+            + f" | cpus={os.cpu_count()} | load average {load}\n"
+            + f"Python {platform.python_version()}, numpy {np.__version__}, scipy {scipy.__version__}")
+
+
+def bench_size(n: int, no_normals: bool, folder: Path, seed: int) -> tuple[dict, dict, float]:
+    from pointparts import datasets
+
+    start = time.perf_counter()
+    shape = datasets.quadruped(n, random_state=seed)
+    generated = time.perf_counter() - start
+    path = folder / f"cloud_{n}.npz"
+    np.savez(path, points=shape.points, normals=shape.normals)
+    del shape
+    return spawn(path, "stages", no_normals), spawn(path, "e2e", no_normals), generated
+
+
+def report(results: list[tuple[int, dict, dict, float]], no_normals: bool) -> None:
+    sizes = [n for n, *_ in results]
+    stage_names = [k for k in results[0][1]["times"] if not k.startswith("n_")]
+    head = f"{'stage':<24}" + "".join(f"{f'{n:,} pts':>22}" for n in sizes)
+    print(head)
+    print(f"{'':<24}" + "".join(f"{'s':>11}{'x baseline':>11}" for _ in sizes))
+    print("-" * len(head))
+
+    def row(name: str, values: list[tuple[float, float]]) -> None:
+        print(f"{name:<24}" + "".join(f"{t:>11.3f}{t / b:>11.2f}" for t, b in values))
+
+    stages = [st for _, st, _, _ in results]
+    ends = [e2e for _, _, e2e, _ in results]
+    for name in stage_names:
+        row(name, [(st["times"][name], st["baseline"]) for st in stages])
+    row("sum of stages", [(sum(st["times"][k] for k in stage_names), st["baseline"]) for st in stages])
+    row("decompose (end to end)", [(e["times"]["decompose"], e["baseline"]) for e in ends])
+    print("-" * len(head))
+
+    def line(name: str, cells: list[str], note: str = "") -> None:
+        print(f"{name:<24}" + "".join(cells) + (f"   ({note})" if note else ""))
+
+    line("parts found", [f"{e['times']['n_parts']:>22}" for e in ends])
+    line("peak RSS, stages (MB)", [f"{st['peak_rss_mb']:>22.0f}" for st in stages])
+    line("peak RSS, decompose (MB)", [f"{e['peak_rss_mb']:>22.0f}" for e in ends])
+    pairs = zip(stages, ends, strict=True)
+    line("baseline (s)", [f"{st['baseline']:>11.3f}{e['baseline']:>11.3f}" for st, e in pairs],
+         "in the stages run, in the end-to-end run")
+    line("cloud generation (s)", [f"{g:>22.1f}" for *_, g in results], "not included above")
+    if not no_normals:
+        for n, _, e2e, _ in results:
+            if n in TARGETS:
+                t, mem = e2e["times"]["decompose"], e2e["peak_rss_mb"]
+                ok = "met" if t < TARGETS[n] and mem < MEMORY_TARGET_MB else "NOT met"
+                print(f"target {n:,} pts: < {TARGETS[n]:.0f} s and < {MEMORY_TARGET_MB:.0f} MB -> "
+                      f"{t:.2f} s, {mem:.0f} MB: {ok}")
+
+
+def main(argv: list[str] | None = None) -> int:
+    parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    parser.add_argument("--sizes", default="100000,1000000",
+                        help="comma-separated cloud sizes (default: 100000,1000000)")
+    parser.add_argument("--no-normals", action="store_true", help="estimate normals instead of giving them")
+    parser.add_argument("--seed", type=int, default=0, help="seed of the generated clouds (default: 0)")
+    parser.add_argument("--worker", choices=("stages", "e2e"), help=argparse.SUPPRESS)
+    parser.add_argument("--cloud", help=argparse.SUPPRESS)
+    args = parser.parse_args(argv)
+    if args.worker:
+        worker(args.cloud, args.worker, args.no_normals)
+        return 0
+    try:
+        sizes = [int(s.replace("_", "")) for s in args.sizes.split(",") if s.strip()]
+    except ValueError:
+        parser.error(f"--sizes must be comma-separated integers, got {args.sizes!r}")
+    if not sizes or min(sizes) < 10:
+        parser.error("--sizes must list at least one size of 10 points or more")
+    print(machine())
+    print(f"cloud: datasets.quadruped(n, random_state={args.seed}), "
+          f"normals {'estimated' if args.no_normals else 'given'}; base_size 3000, graph delaunay, K 22\n")
+    results = []
+    with tempfile.TemporaryDirectory(prefix="pointparts-bench-") as tmp:
+        for n in sizes:
+            stages, e2e, generated = bench_size(n, args.no_normals, Path(tmp), args.seed)
+            results.append((n, stages, e2e, generated))
+    report(results, args.no_normals)
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
