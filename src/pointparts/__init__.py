@@ -2,7 +2,7 @@
 
 from __future__ import annotations
 
-from . import datasets, evaluation, io
+from . import benchmark, datasets, evaluation, io
 from .decompose import PartDecomposer, decompose
 from .errors import (
     FileFormatError,
@@ -33,6 +33,7 @@ __all__ = [
     "PointpartsError",
     "PointpartsWarning",
     "__version__",
+    "benchmark",
     "datasets",
     "decompose",
     "evaluation",
