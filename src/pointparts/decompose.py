@@ -260,7 +260,7 @@ class PartDecomposer:
     --------
     >>> from pointparts.datasets import dumbbell
     >>> shape = dumbbell(2000, random_state=0)
-    >>> PartDecomposer(n_parts=2).fit_predict(shape.points, shape.normals).max()
+    >>> int(PartDecomposer(n_parts=2).fit_predict(shape.points, shape.normals).max())
     1
     """
 
