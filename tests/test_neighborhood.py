@@ -171,3 +171,16 @@ def test_errors(rng, call, match):
     normals = np.tile([0.0, 0, 1], (10, 1))
     with pytest.raises(InvalidInputError, match=match):
         call(points, normals)
+
+
+@pytest.mark.parametrize("build", [
+    lambda p, n: knn_graph(p, n_neighbors=8),
+    lambda p, n: delaunay_graph(p, n),
+    lambda p, n: delaunay_graph(p, None),
+], ids=["knn", "delaunay", "delaunay-no-normals"])
+def test_graphs_follow_a_permutation_of_the_points(rng, sphere, build):
+    points, normals = sphere[0][:400], sphere[1][:400]
+    order = rng.permutation(400)
+    graph = build(points, normals).toarray()
+    permuted = build(points[order], normals[order]).toarray()
+    np.testing.assert_allclose(permuted, graph[np.ix_(order, order)], rtol=1e-12, atol=0)
