@@ -234,7 +234,8 @@ def test_run_benchmark_means_report_and_jobs(tmp_path):
 
 
 @pytest.mark.parametrize(("kwargs", "match"), [
-    ({"parts": "some"}, "parts must be one of"),
+    ({"parts": "some"}, "parts must be 'auto', 'bymodel' or a positive integer, got 'some'"),
+    ({"parts": "-3"}, "parts must be 'auto', 'bymodel' or a positive integer"),
     ({"parts": 0}, "parts must be at least 1"),
     ({"jobs": 0}, "jobs must be at least 1"),
     ({"weighting": "volume"}, "weighting must be one of"),

@@ -739,7 +739,9 @@ def run_benchmark(
     if isinstance(parts, str) and _PARTS_RE.match(parts):
         parts = int(parts)
     if isinstance(parts, str):
-        check_option(parts, ("auto", "bymodel"), name="parts")
+        if parts not in ("auto", "bymodel"):
+            msg = f"parts must be 'auto', 'bymodel' or a positive integer, got {parts!r}"
+            raise InvalidInputError(msg)
     else:
         parts = check_int(parts, name="parts", minimum=1)
     models = find_models(data, ids=ids, counts=counts)
