@@ -170,7 +170,8 @@ class OccupancyGrid:
 
 
 def occupancy_grid(points: np.ndarray, normals: np.ndarray, *, resolution: int = 128,
-                   spacing_factor: float = 1.0, shell_width: int = 1, samples_per_region: int = 48,
+                   spacing_factor: float = 1.0, shell_width: int = 1, hole_factor: float = 4.0,
+                   samples_per_region: int = 48,
                    random_state: int | np.random.Generator | None = 0) -> OccupancyGrid:
     """Occupancy grid of an oriented cloud, refined near the surface by a shell of cells.
 
@@ -185,7 +186,10 @@ def occupancy_grid(points: np.ndarray, normals: np.ndarray, *, resolution: int =
         The cell is at least this times the mean nearest-neighbour distance of the samples,
         so the shell has no holes where the sampling is sparse.
     shell_width : int, default=1
-        Dilation, in cells, of the cells that hold a sample.
+        Least dilation, in cells, of the cells that hold a sample.
+    hole_factor : float, default=4.0
+        The dilation also reaches this times the mean nearest-neighbour distance, so the
+        shell closes the holes of a random sampling (the largest are a few spacings wide).
     samples_per_region : int, default=48
         Winding numbers evaluated per region of free space.
     random_state : int, Generator or None, default=0
@@ -217,6 +221,7 @@ def occupancy_grid(points: np.ndarray, normals: np.ndarray, *, resolution: int =
     resolution = check_int(resolution, name="resolution", minimum=4)
     spacing_factor = check_float(spacing_factor, name="spacing_factor", low=0.0)
     shell_width = check_int(shell_width, name="shell_width", minimum=0)
+    hole_factor = check_float(hole_factor, name="hole_factor", low=0.0)
     samples_per_region = check_int(samples_per_region, name="samples_per_region", minimum=1)
     rng = check_random_state(random_state)
 
@@ -232,8 +237,9 @@ def occupancy_grid(points: np.ndarray, normals: np.ndarray, *, resolution: int =
     idx = np.clip(np.rint((points - origin) / cell).astype(np.int64), 0, np.array(shape) - 1)
     shell = np.zeros(shape, dtype=bool)
     shell[idx[:, 0], idx[:, 1], idx[:, 2]] = True
-    if shell_width:
-        shell = ndimage.binary_dilation(shell, structure=np.ones((3, 3, 3), bool), iterations=shell_width)
+    width = max(shell_width, int(np.ceil(hole_factor * spacing / cell - 0.5)))
+    if width:
+        shell = ndimage.binary_dilation(shell, structure=np.ones((3, 3, 3), bool), iterations=width)
 
     regions, n_regions = ndimage.label(~shell)
     occupied = shell.copy()
@@ -243,8 +249,9 @@ def occupancy_grid(points: np.ndarray, normals: np.ndarray, *, resolution: int =
     picks = []
     for region in range(1, n_regions + 1):
         members = order[starts[region - 1]:starts[region]]
-        picks.append(members if len(members) <= samples_per_region
-                     else rng.choice(members, samples_per_region, replace=False))
+        # Large regions get more tests, so a small leaking interior is not outvoted.
+        want = samples_per_region * (1 + int(np.log2(max(len(members) / 10000, 1.0))) * 2)
+        picks.append(members if len(members) <= want else rng.choice(members, want, replace=False))
     picked = np.concatenate(picks) if picks else np.zeros(0, dtype=np.int64)
     centres = origin + np.column_stack(np.unravel_index(picked, shape)) * cell
     w_all = np.abs(winding_number(points, normals, centres, areas=areas, beta=1.0)) if len(picked) else picked
@@ -253,9 +260,9 @@ def occupancy_grid(points: np.ndarray, normals: np.ndarray, *, resolution: int =
     for region in range(1, n_regions + 1):
         share = float((w_all[bounds[region - 1]:bounds[region]] > 0.5).mean())
         members = order[starts[region - 1]:starts[region]]
-        if share >= 0.9:
+        if share >= 0.95:
             occupied.ravel()[members] = True
-        elif share > 0.1:
+        elif share > 0.01:
             leaking.append(members)
             log.debug("free region %d of %d cells leaks (%.0f%% inside): decided cell by cell",
                       region, len(members), 100 * share)

@@ -1,0 +1,466 @@
+"""Parts by weak convexity: lines of sight joined with the paper's concave-crease cue.
+
+A part is *weakly convex* when most pairs of its surface samples see each other through the
+inside of the object (Asafi, Goren and Cohen-Or 2013; van Kaick et al. 2014 on oriented
+clouds). The method:
+
+1. an occupancy grid of the cloud from its winding numbers (:mod:`pointparts.inside`);
+2. farthest-point samples and their visibility matrix (:mod:`pointparts.visibility`);
+3. an over-segmentation of the samples by spectral clustering of the affinity
+   ``visible(i, j) · exp(-d(i, j) / σ)``, d the paper's geodesic-plus-angular distance, so
+   that pieces are both convex and bounded by concave creases;
+4. greedy merging of adjacent pieces, best first by the convexity of their union, while the
+   union stays weakly convex (visible pairs ≥ τ) and no concave crease separates them (the
+   mean angular distance, with the paper's η, along their common boundary ≤ κ). The merges
+   continue to a single part, and the merge order, read backwards, is the part tree;
+5. every point takes the label of its geodesically nearest sample, and the boundaries between
+   final parts are placed by a minimum cut in a band around them
+   (:func:`pointparts.boundary.refine_boundaries`), cheap along concave edges.
+
+Convexity is undefined for a cloud that does not enclose a volume (one scan from one side):
+:func:`convexity_decomposition` then returns None and :func:`pointparts.decompose.decompose`
+falls back to the fuzzy method with a warning.
+"""
+
+from __future__ import annotations
+
+import logging
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+from scipy.cluster.vq import kmeans2
+from scipy.sparse import csr_array
+from scipy.sparse.csgraph import connected_components, dijkstra
+from scipy.sparse.linalg import eigsh
+from scipy.spatial import cKDTree
+
+from ._validation import check_float, check_int, check_normals, check_option, check_points, check_random_state
+from .boundary import refine_boundaries
+from .distance import edge_distances
+from .geodesic import geodesic_distances
+from .inside import occupancy_grid
+from .neighborhood import knn_graph, symmetrize
+from .result import Decomposition, PartTree, relabel_sequential
+from .visibility import farthest_point_samples, visibility_matrix
+
+__all__ = ["MergeTree", "convexity_decomposition", "merge_pieces", "over_segment"]
+
+log = logging.getLogger(__name__)
+
+
+def over_segment(visibility: np.ndarray, distances: np.ndarray, graph: csr_array, *, n_pieces: int = 24,
+                 sigma: float = 0.5, random_state: int | np.random.Generator | None = 0) -> np.ndarray:
+    """Pieces of the samples: spectral clustering of visibility times a distance kernel.
+
+    Parameters
+    ----------
+    visibility : (s, s) bool
+        Mutual visibility of the samples.
+    distances : (s, s) float
+        Geodesic-plus-angular distances between the samples (inf between components).
+    graph : (s, s) csr_array
+        Undirected neighbourhood graph of the samples; pieces are made connected in it.
+    n_pieces : int, default=24
+        Number of clusters of the spectral step (a piece split by the graph counts twice).
+    sigma : float, default=0.5
+        Kernel width, as a fraction of the mean finite distance.
+    random_state : int, Generator or None, default=0
+        Seed of k-means.
+
+    Returns
+    -------
+    (s,) int64
+        Piece of every sample, 0..p-1, every piece connected in ``graph``.
+
+    Examples
+    --------
+    >>> # Two groups of samples that see only their own group.
+    >>> vis = np.kron(np.eye(2, dtype=bool), np.ones((5, 5), bool))
+    >>> dist = np.abs(np.subtract.outer(np.arange(10.0), np.arange(10.0)))
+    >>> chain = csr_array((np.ones(9), (np.arange(9), np.arange(1, 10))), shape=(10, 10))
+    >>> over_segment(vis, dist, chain + chain.T, n_pieces=2).tolist()
+    [0, 0, 0, 0, 0, 1, 1, 1, 1, 1]
+    """
+    n_pieces = check_int(n_pieces, name="n_pieces", minimum=1)
+    sigma = check_float(sigma, name="sigma", low=1e-9)
+    rng = check_random_state(random_state)
+    s = len(visibility)
+    k = min(n_pieces, s)
+    finite = np.isfinite(distances)
+    scale = sigma * float(distances[finite].mean()) if finite.any() else 1.0
+    kernel = np.exp(-np.where(finite, distances, 0.0) / max(scale, 1e-12))
+    affinity = np.where(visibility & finite, kernel, 0.0)
+    affinity = 0.5 * (affinity + affinity.T)
+    degree = np.maximum(affinity.sum(axis=1), 1e-12)
+    norm = affinity / np.sqrt(np.outer(degree, degree))
+    if k + 1 < s // 4:
+        _, vectors = eigsh(norm, k=k, which="LA", v0=np.ones(s) / np.sqrt(s), tol=1e-6)
+    else:
+        vectors = np.linalg.eigh(norm)[1][:, s - k:]
+    vectors = vectors / np.maximum(np.linalg.norm(vectors, axis=1, keepdims=True), 1e-12)
+    seed = int(rng.integers(2**31 - 1))
+    _, labels = kmeans2(vectors, k, minit="++", seed=seed)
+    return _connected_pieces(labels, graph)
+
+
+def _connected_pieces(labels: np.ndarray, graph: csr_array, min_size: int = 3) -> np.ndarray:
+    """Split labels into connected pieces of ``graph``; absorb pieces smaller than ``min_size``."""
+    coo = csr_array(graph).tocoo()
+    same = labels[coo.row] == labels[coo.col]
+    inner = csr_array((np.ones(int(same.sum())), (coo.row[same], coo.col[same])), shape=graph.shape)
+    _, pieces = connected_components(inner, directed=False)
+    counts = np.bincount(pieces)
+    small = counts[pieces] < min_size
+    if small.any() and not small.all():
+        # Every sample of a small piece joins the piece most of its neighbours are in.
+        for _ in range(min_size + 2):
+            idx = np.flatnonzero(counts[pieces] < min_size)
+            if idx.size == 0:
+                break
+            for i in idx:
+                nbrs = coo.col[coo.row == i]
+                nbrs = nbrs[counts[pieces[nbrs]] >= min_size]
+                if nbrs.size:
+                    pieces[i] = np.bincount(pieces[nbrs]).argmax()
+            counts = np.bincount(pieces, minlength=len(counts))
+    return relabel_sequential(pieces)
+
+
+@dataclass(frozen=True)
+class MergeTree:
+    """Greedy merges of pieces into one part.
+
+    Attributes
+    ----------
+    merges : (p - 1, 2) int64
+        Clusters merged at each step; clusters 0..p-1 are the pieces, cluster p + t is made
+        by merge t (as in scikit-learn's ``children_``).
+    convexity : (2p - 1,) float64
+        Fraction of mutually visible sample pairs in every cluster.
+    crease : (p - 1,) float64
+        Mean concave angular distance along the boundary of each merge (inf: not adjacent).
+    n_auto : int
+        Number of parts when the merge criterion stops (every merge before it kept the union
+        weakly convex and uncreased).
+    """
+
+    merges: np.ndarray
+    convexity: np.ndarray
+    crease: np.ndarray
+    n_auto: int
+
+
+def merge_pieces(pieces: np.ndarray, visibility: np.ndarray, graph: csr_array, crease: csr_array, *,
+                 tau: float = 0.8, kappa: float = 0.1, crease_weight: float = 0.5) -> MergeTree:
+    """Merge adjacent pieces best first while their union stays weakly convex and uncreased.
+
+    The score of merging adjacent clusters a and b is
+    ``conv(a ∪ b) - crease_weight · crease(a, b)``, ``conv`` the fraction of mutually visible
+    sample pairs and ``crease`` the mean of the concave angular distance over the graph edges
+    between them. Merges that keep ``conv ≥ tau`` and ``crease ≤ kappa`` come first; the
+    number of clusters when none is left is :attr:`MergeTree.n_auto`. The remaining merges,
+    still best first (non-adjacent clusters last), complete the tree.
+
+    Parameters
+    ----------
+    pieces : (s,) int64
+        Piece of every sample, 0..p-1.
+    visibility : (s, s) bool
+    graph : (s, s) csr_array
+        Undirected neighbourhood graph of the samples.
+    crease : (s, s) csr_array
+        The paper's angular distance η (1 - N_i · N_j) on the concave edges of ``graph``
+        (no entry, or 0, on convex ones).
+    tau : float, default=0.8
+        Weak-convexity threshold.
+    kappa : float, default=0.1
+        Largest mean crease a merge may cross.
+    crease_weight : float, default=0.5
+        Weight of the crease in the merge order.
+
+    Returns
+    -------
+    MergeTree
+
+    Examples
+    --------
+    >>> vis = np.kron(np.eye(2, dtype=bool), np.ones((3, 3), bool))  # two convex halves
+    >>> chain = csr_array((np.ones(5), (np.arange(5), np.arange(1, 6))), shape=(6, 6))
+    >>> chain = chain + chain.T
+    >>> tree = merge_pieces(np.array([0, 0, 0, 1, 1, 2]), vis, chain, 0.0 * chain)
+    >>> tree.merges.tolist(), tree.n_auto
+    ([[1, 2], [0, 3]], 2)
+    """
+    tau = check_float(tau, name="tau", low=0.0, high=1.0)
+    kappa = check_float(kappa, name="kappa", low=0.0)
+    p = int(pieces.max()) + 1
+    onehot = np.zeros((len(pieces), p))
+    onehot[np.arange(len(pieces)), pieces] = 1.0
+    total = 2 * p - 1
+    size = np.zeros(total)
+    size[:p] = onehot.sum(axis=0)
+    vis = np.zeros((total, total))
+    vis[:p, :p] = onehot.T @ visibility.astype(np.float64) @ onehot
+    coo = csr_array(graph).tocoo()
+    ang = np.asarray(csr_array(crease)[coo.row, coo.col]).ravel()
+    a, b = pieces[coo.row], pieces[coo.col]
+    cut = a != b
+    edges = np.zeros((total, total))
+    crease_sum = np.zeros((total, total))
+    np.add.at(edges, (a[cut], b[cut]), 1.0)
+    np.add.at(crease_sum, (a[cut], b[cut]), ang[cut])
+    alive = np.zeros(total, dtype=bool)
+    alive[:p] = True
+    convexity = np.zeros(total)
+    convexity[:p] = np.diag(vis)[:p] / np.maximum(size[:p] ** 2, 1.0)
+    merges = np.zeros((max(p - 1, 0), 2), dtype=np.int64)
+    creases = np.zeros(max(p - 1, 0))
+    n_auto = None
+    for t in range(p - 1):
+        ids = np.flatnonzero(alive)
+        sub_vis = vis[np.ix_(ids, ids)]
+        diag = np.diag(sub_vis)
+        pair_size = size[ids][:, None] + size[ids][None, :]
+        union = (diag[:, None] + diag[None, :] + 2.0 * sub_vis) / pair_size**2
+        n_edges = edges[np.ix_(ids, ids)]
+        n_edges = n_edges + n_edges.T
+        adjacent = n_edges > 0
+        crease = np.where(adjacent, (crease_sum[np.ix_(ids, ids)] + crease_sum[np.ix_(ids, ids)].T)
+                          / np.maximum(n_edges, 1.0), np.inf)
+        score = union - crease_weight * np.where(adjacent, crease, 0.0)
+        np.fill_diagonal(score, -np.inf)
+        allowed = adjacent & (union >= tau) & (crease <= kappa)
+        np.fill_diagonal(allowed, False)
+        if n_auto is None and not allowed.any():
+            n_auto = len(ids)
+        if allowed.any():
+            pick = np.where(allowed, score, -np.inf)
+        elif adjacent.any() and (adjacent & ~np.eye(len(ids), dtype=bool)).any():
+            pick = np.where(adjacent, score, -np.inf)
+            np.fill_diagonal(pick, -np.inf)
+        else:
+            pick = score
+        flat = int(np.argmax(pick))
+        i, j = sorted((ids[flat // len(ids)], ids[flat % len(ids)]))
+        new = p + t
+        merges[t] = (i, j)
+        creases[t] = crease[flat // len(ids), flat % len(ids)]
+        size[new] = size[i] + size[j]
+        vis[new, :] = vis[i, :] + vis[j, :]
+        vis[:, new] = vis[:, i] + vis[:, j]
+        vis[new, new] = vis[i, i] + vis[j, j] + 2.0 * vis[i, j]
+        for table in (edges, crease_sum):
+            table[new, :] = table[i, :] + table[j, :]
+            table[:, new] = table[:, i] + table[:, j]
+            table[new, new] = 0.0
+        convexity[new] = vis[new, new] / size[new] ** 2
+        alive[[i, j]] = False
+        alive[new] = True
+    return MergeTree(merges=merges, convexity=convexity, crease=creases,
+                     n_auto=1 if n_auto is None else n_auto)
+
+
+def _tree_from_merges(merge: MergeTree, n_pieces: int,
+                      n_leaves: int) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Undo the last ``n_leaves - 1`` merges from the root: parent, depth and cluster of every node."""
+    parent = [-1]
+    depth = [0]
+    cluster = [2 * n_pieces - 2]
+    open_nodes = {cluster[0]: 0}
+    for t in range(n_pieces - 2, n_pieces - 1 - n_leaves, -1):
+        made = n_pieces + t
+        node = open_nodes.pop(made)
+        for child in merge.merges[t]:
+            parent.append(node)
+            depth.append(depth[node] + 1)
+            cluster.append(int(child))
+            open_nodes[int(child)] = len(cluster) - 1
+    as_array = [np.array(x, dtype=np.int64) for x in (parent, depth, cluster)]
+    return as_array[0], as_array[1], as_array[2]
+
+
+def _members(cluster: int, merges: np.ndarray, n_pieces: int) -> list[int]:
+    """Pieces under a cluster of the merge tree."""
+    stack, out = [cluster], []
+    while stack:
+        c = stack.pop()
+        if c < n_pieces:
+            out.append(c)
+        else:
+            stack.extend(int(x) for x in merges[c - n_pieces])
+    return out
+
+
+def convexity_decomposition(
+    points: Any,
+    normals: Any,
+    *,
+    n_parts: int | None = None,
+    n_samples: int = 1000,
+    resolution: int = 128,
+    n_pieces: int = 24,
+    tau: float = 0.8,
+    kappa: float = 0.1,
+    sigma: float = 0.5,
+    delta: float = 0.5,
+    boundary: str = "mincut",
+    random_state: int | np.random.Generator | None = 0,
+) -> Decomposition | None:
+    """Decompose an oriented, closed cloud into weakly convex parts; see the module docstring.
+
+    Parameters
+    ----------
+    points : (n, 3) array-like
+    normals : (n, 3) array-like
+        Outward unit normals.
+    n_parts : int, optional
+        Exact number of parts; by default the merge criterion decides.
+    n_samples : int, default=1000
+        Farthest-point samples whose visibility is computed.
+    resolution : int, default=128
+        Cells along the longest side of the occupancy grid.
+    n_pieces : int, default=24
+        Pieces of the over-segmentation (at least ``n_parts``).
+    tau : float, default=0.8
+        Weak-convexity threshold of a merge.
+    kappa : float, default=0.1
+        Largest mean concave angular distance along a boundary a merge may cross.
+    sigma : float, default=0.5
+        Width of the distance kernel of the over-segmentation.
+    delta : float, default=0.5
+        Weight of the geodesic term in the distances of the over-segmentation.
+    boundary : {"mincut", "argmax"}, default="mincut"
+        Min-cut boundaries between the final parts, or the nearest sample's label.
+    random_state : int, Generator or None, default=0
+        Seed of the over-segmentation's k-means.
+
+    Returns
+    -------
+    Decomposition or None
+        None when the cloud does not enclose a volume (convexity undefined).
+
+    References
+    ----------
+    .. [1] S. Asafi, A. Goren, D. Cohen-Or, "Weak convex decomposition by lines-of-sight",
+       Computer Graphics Forum 32(5), 2013.
+    .. [2] O. van Kaick, N. Fish, Y. Kleiman, S. Asafi, D. Cohen-Or, "Shape segmentation by
+       approximate convexity analysis", ACM Transactions on Graphics 34(1), 2014.
+    .. [3] H. Laga, H. Takahashi, S. Saito, M. Nakajima, "A multiscale decomposition of
+       point-sampled 3D objects", IPSJ SIG Technical Report 2005-CG-119, 2005.
+
+    Examples
+    --------
+    >>> from pointparts.datasets import dumbbell
+    >>> shape = dumbbell(4000, random_state=0)
+    >>> result = convexity_decomposition(shape.points, shape.normals, n_samples=500, resolution=64)
+    >>> result.n_parts
+    3
+    """
+    points = check_points(points, min_points=10)
+    normals = check_normals(normals, len(points))
+    n_parts = check_int(n_parts, name="n_parts", minimum=1, allow_none=True)
+    n_samples = check_int(n_samples, name="n_samples", minimum=10)
+    n_pieces = check_int(n_pieces, name="n_pieces", minimum=1)
+    boundary = check_option(boundary, ("mincut", "argmax"), name="boundary")
+    rng = check_random_state(random_state)
+    centre = points.mean(axis=0)
+    scale = float(np.linalg.norm(points - centre, axis=1).max()) or 1.0
+    local = (points - centre) / scale
+    n = len(local)
+
+    grid = occupancy_grid(local, normals, resolution=resolution, random_state=rng)
+    if not grid.closed:
+        log.info("the cloud does not enclose a volume (ambiguity %.2f): convexity undefined", grid.ambiguity)
+        return None
+    samples = farthest_point_samples(local, min(n_samples, n))
+    sp, sn = local[samples], normals[samples]
+    s = len(samples)
+    vis = visibility_matrix(grid, sp)
+    graph = symmetrize(knn_graph(sp, n_neighbors=8))
+    edges = edge_distances(graph, sp, sn, delta=delta)
+    dist = geodesic_distances(symmetrize(edges.weights))
+    crease = symmetrize(csr_array(edges.angular.multiply(edges.concave)))
+    n_pieces = min(max(n_pieces, (n_parts or 0) + 4), s)
+    pieces = over_segment(vis, dist, graph, n_pieces=n_pieces, sigma=sigma, random_state=rng)
+    p = int(pieces.max()) + 1
+    merge = merge_pieces(pieces, vis, graph, crease, tau=tau, kappa=kappa)
+    k = merge.n_auto if n_parts is None else n_parts
+    if k > p:
+        import warnings
+
+        from .errors import PointpartsWarning
+
+        warnings.warn(f"n_parts={k} cannot be reached: the over-segmentation has {p} pieces",
+                      PointpartsWarning, stacklevel=2)
+        k = p
+    parent, depth, cluster = _tree_from_merges(merge, p, k)
+    leaves = np.flatnonzero(~np.isin(np.arange(len(parent)), parent))
+    piece_leaf = np.zeros(p, dtype=np.int64)
+    for leaf in leaves:
+        piece_leaf[_members(int(cluster[leaf]), merge.merges, p)] = leaf
+    sample_node = piece_leaf[pieces]
+
+    # Every point takes its geodesically nearest sample, then boundaries are cut.
+    kd = cKDTree(local)
+    n_band = min(32, n - 1)
+    nd, ni = kd.query(local, k=n_band + 1)
+    rows = np.repeat(np.arange(n), 8)
+    cols = ni[:, 1:9].ravel()
+    lengths = np.maximum(nd[:, 1:9].ravel(), 1e-12)
+    point_graph = symmetrize(csr_array((lengths, (rows, cols)), shape=(n, n)))
+    _, _, source = dijkstra(point_graph, directed=False, indices=samples, min_only=True,
+                            return_predecessors=True)
+    lost = source < 0
+    if lost.any():
+        source[lost] = samples[cKDTree(sp).query(local[lost])[1]]
+    sample_of = np.full(n, -1, dtype=np.int64)
+    sample_of[samples] = np.arange(s)
+    patch = sample_of[source]
+    point_node = sample_node[patch]
+    band = np.zeros(n, dtype=bool)
+    if len(leaves) > 1 and boundary == "mincut":
+        point_node, band = _refine(local, normals, point_graph, point_node, ni[:, 1:], leaves)
+
+    size = np.bincount(point_node, minlength=len(parent)).astype(np.int64)
+    for node in range(len(parent) - 1, 0, -1):
+        size[parent[node]] += size[node]
+    representative = np.zeros(len(parent), dtype=np.int64)
+    weight = np.zeros(len(parent))
+    for node, c in enumerate(cluster):
+        members = np.flatnonzero(np.isin(pieces, _members(int(c), merge.merges, p)))
+        sub = dist[np.ix_(members, members)]
+        spread = np.where(np.isfinite(sub), sub, 1e9).sum(axis=1)
+        representative[node] = samples[members[int(np.argmin(spread))]]
+        weight[node] = merge.convexity[c]
+    tree = PartTree(parent=parent, depth=depth, size=size, representative=representative, weight=weight,
+                    point_node=point_node)
+    params = dict(n_parts=n_parts, n_samples=n_samples, resolution=resolution, n_pieces=n_pieces, tau=tau,
+                  kappa=kappa, sigma=sigma, delta=delta, boundary=boundary, n_auto=int(merge.n_auto),
+                  grid_ambiguity=float(grid.ambiguity))
+    log.debug("convexity: %d samples, %d pieces, %d parts (automatic %d)", s, p, len(leaves), merge.n_auto)
+    return Decomposition(labels=relabel_sequential(point_node), tree=tree, membership=None,
+                         boundary_mask=band, base_indices=samples, patch=patch, normals=normals,
+                         params=params)
+
+
+def _refine(points: np.ndarray, normals: np.ndarray, graph: csr_array, node: np.ndarray,
+            neighbours: np.ndarray, leaves: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Min-cut boundaries: points with another part among their neighbours are cut between the two."""
+    index = np.full(int(leaves.max()) + 1, -1, dtype=np.int64)
+    index[leaves] = np.arange(len(leaves))
+    label = index[node]
+    other = label[neighbours]
+    differs = other != label[:, None]
+    band = differs.any(axis=1)
+    membership = np.zeros((len(points), len(leaves)))
+    membership[np.arange(len(points)), label] = 1.0
+    rows = np.flatnonzero(band)
+    if rows.size:
+        votes = np.where(differs[rows], other[rows], -1)
+        second = np.array([np.bincount(v[v >= 0]).argmax() for v in votes])
+        membership[rows, label[rows]] = 0.5
+        membership[rows, second] = 0.5
+    edges = edge_distances(graph, points, normals)
+    hard, _ = refine_boundaries(graph, symmetrize(edges.angular), membership, mean_angular=edges.mean_angular)
+    return leaves[hard], band
