@@ -4,8 +4,10 @@ from __future__ import annotations
 
 import logging
 import time
+import warnings
 from collections.abc import Callable, Iterator
 from contextlib import contextmanager
+from dataclasses import replace
 from typing import Any
 
 import numpy as np
@@ -19,7 +21,7 @@ from ._validation import (
     check_random_state,
 )
 from .distance import edge_distances
-from .errors import NotFittedError
+from .errors import NotFittedError, PointpartsWarning
 from .geodesic import geodesic_distances
 from .hierarchy import SplitOptions, build_hierarchy
 from .neighborhood import delaunay_graph, knn_graph, symmetrize
@@ -83,6 +85,7 @@ def decompose(
     max_parts: int = 20,
     random_state: int | np.random.Generator | None = 0,
     progress: bool = False,
+    method: str = "fuzzy",
 ) -> Decomposition:
     """Decompose a point-sampled object into a hierarchy of parts.
 
@@ -128,6 +131,12 @@ def decompose(
         future randomised stages and recorded in ``params``.
     progress : bool, default=False
         Show progress of the stages on stderr.
+    method : {"fuzzy", "convexity"}, default="fuzzy"
+        The paper's hierarchical fuzzy clustering, or parts by weak convexity (lines of sight
+        through the inside, joined with the concave-crease cue; see
+        :func:`pointparts.convexity.convexity_decomposition`), which uses only ``n_parts``,
+        ``boundary`` and ``random_state`` of the options above. A cloud that does not enclose
+        a volume falls back to "fuzzy" with a warning.
 
     Returns
     -------
@@ -141,7 +150,8 @@ def decompose(
     Warns
     -----
     PointpartsWarning
-        When ``n_parts`` cannot be reached.
+        When ``n_parts`` cannot be reached, or when ``method="convexity"`` falls back to the
+        fuzzy method on a cloud that is not closed.
 
     See Also
     --------
@@ -183,6 +193,7 @@ def decompose(
         max_parts=check_int(max_parts, name="max_parts", minimum=1),
         random_state=random_state if isinstance(random_state, (int, type(None))) else "Generator",
         normals_given=normals is not None,
+        method=check_option(method, ("fuzzy", "convexity"), name="method"),
     )
     check_random_state(random_state)
     # Work in a centred, unit-sized frame: results do not depend on position or scale.
@@ -194,6 +205,18 @@ def decompose(
         if normals is None:
             with stage("estimating normals"):
                 normals = estimate_normals(local)
+        if params["method"] == "convexity":
+            with stage("parts by convexity"):
+                from .convexity import convexity_decomposition
+
+                convex = convexity_decomposition(local, normals, n_parts=params["n_parts"],
+                                                 boundary=params["boundary"], random_state=random_state)
+            if convex is not None:
+                return replace(convex, params={**params, **convex.params, "method": "convexity"})
+            msg = ("method='convexity': the cloud does not enclose a volume (not closed, or normals "
+                   "not oriented), so convexity is undefined; using method='fuzzy'")
+            warnings.warn(msg, PointpartsWarning, stacklevel=2)
+            params["method"] = "fuzzy"
         with stage("simplifying"):
             base = simplify(local, n_base=params["base_size"])
         bp, bn = local[base.indices], normals[base.indices]
@@ -268,7 +291,7 @@ class PartDecomposer:
                  graph: str = "delaunay", n_neighbors: int = 22, base_size: int = 3000, delta: float = 0.02,
                  eta_convex: float = 0.1, eta_concave: float = 1.0, boundary: str = "mincut",
                  priority: str = "sized", medoid_power: float = 2.0, average_refine: bool = True,
-                 max_parts: int = 20, random_state: int | None = 0) -> None:
+                 max_parts: int = 20, random_state: int | None = 0, method: str = "fuzzy") -> None:
         self.n_parts = n_parts
         self.max_depth = max_depth
         self.mode = mode
@@ -284,13 +307,14 @@ class PartDecomposer:
         self.average_refine = average_refine
         self.max_parts = max_parts
         self.random_state = random_state
+        self.method = method
 
     def get_params(self) -> dict[str, Any]:
         """The constructor's parameters."""
         return {name: getattr(self, name) for name in (
             "n_parts", "max_depth", "mode", "graph", "n_neighbors", "base_size", "delta", "eta_convex",
             "eta_concave", "boundary", "priority", "medoid_power", "average_refine", "max_parts",
-            "random_state")}
+            "random_state", "method")}
 
     def fit(self, points: Any, normals: Any = None) -> PartDecomposer:
         """Decompose ``points`` (n, 3) with optional ``normals`` (n, 3); return self."""
