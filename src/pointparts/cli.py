@@ -18,6 +18,9 @@ log = logging.getLogger("pointparts")
 def _add_decompose_options(p: argparse.ArgumentParser, *, parts: bool = True) -> None:
     """Options of the method, shared by ``decompose``, ``demo`` and ``benchmark`` (its own --parts)."""
     g = p.add_argument_group("method")
+    g.add_argument("--method", choices=("fuzzy", "convexity"), default="fuzzy",
+                   help="the paper's fuzzy clustering, or parts by weak convexity and concave creases "
+                        "(falls back to fuzzy on clouds that are not closed) (default: fuzzy)")
     if parts:
         g.add_argument("--parts", type=int, default=None, metavar="K",
                        help="exact number of final parts (default: chosen automatically)")
@@ -56,6 +59,7 @@ def _method_kwargs(args: argparse.Namespace) -> dict:
         eta_convex=args.eta_convex,
         eta_concave=args.eta_concave,
         random_state=args.seed,
+        method=args.method,
     )
 
 
