@@ -28,7 +28,10 @@ __all__ = ["OccupancyGrid", "occupancy_grid", "point_areas", "winding_number"]
 log = logging.getLogger(__name__)
 
 _PAD = 2
-"""Free cells added around the bounding box, so the outside is one region touching the border."""
+"""Free cells added around the bounding box beyond the shell, so the outside is one region."""
+
+_PROBES = 256
+"""Samples whose two sides are probed to tell a closed surface from an open one."""
 
 
 def point_areas(points: np.ndarray, *, n_neighbors: int = 12) -> np.ndarray:
@@ -108,6 +111,10 @@ def winding_number(points: np.ndarray, normals: np.ndarray, queries: np.ndarray,
     except ImportError:
         igl = None
     if igl is not None and len(queries):
+        # libigl's octree cannot split coincident points: keep one of each, with their areas summed.
+        points, first, inverse = np.unique(points, axis=0, return_index=True, return_inverse=True)
+        normals = normals[first]
+        areas = np.bincount(inverse.ravel(), weights=areas, minlength=len(points))
         return np.asarray(igl.fast_winding_number(np.ascontiguousarray(points), np.ascontiguousarray(normals),
                                                   areas, np.ascontiguousarray(queries), 2, float(beta)))
     weighted = normals * (areas / (4.0 * np.pi))[:, None]
@@ -136,7 +143,8 @@ class OccupancyGrid:
     shell : (nx, ny, nz) bool
         Cells near a sample (the surface at the sampling's resolution).
     closed : bool
-        The free space split cleanly into inside and outside regions (a closed surface).
+        The free space split cleanly into inside and outside regions, and the winding number
+        just off the surface is near 0 on one side (a closed surface).
     ambiguity : float
         Fraction of the free cells tested whose winding number was neither near 0 nor near 1.
     """
@@ -164,13 +172,15 @@ class OccupancyGrid:
         return np.clip(idx, 0, np.array(self.occupied.shape) - 1)
 
     def contains(self, positions: np.ndarray) -> np.ndarray:
-        """(m,) bool: whether every position (m, 3) falls in an occupied cell."""
+        """(m,) bool: whether every position (m, 3) falls in an occupied cell (False off the grid)."""
+        raw = np.rint((np.asarray(positions, dtype=np.float64) - self.origin) / self.cell)
+        on_grid = ((raw >= 0) & (raw < np.array(self.occupied.shape))).all(axis=1)
         i = self.cells(positions)
-        return self.occupied[i[:, 0], i[:, 1], i[:, 2]]
+        return self.occupied[i[:, 0], i[:, 1], i[:, 2]] & on_grid
 
 
 def occupancy_grid(points: np.ndarray, normals: np.ndarray, *, resolution: int = 128,
-                   spacing_factor: float = 1.0, shell_width: int = 1, hole_factor: float = 4.0,
+                   spacing_factor: float = 1.0, shell_width: int = 1, hole_factor: float = 2.0,
                    samples_per_region: int = 48,
                    random_state: int | np.random.Generator | None = 0) -> OccupancyGrid:
     """Occupancy grid of an oriented cloud, refined near the surface by a shell of cells.
@@ -186,10 +196,11 @@ def occupancy_grid(points: np.ndarray, normals: np.ndarray, *, resolution: int =
         The cell is at least this times the mean nearest-neighbour distance of the samples,
         so the shell has no holes where the sampling is sparse.
     shell_width : int, default=1
-        Least dilation, in cells, of the cells that hold a sample.
-    hole_factor : float, default=4.0
-        The dilation also reaches this times the mean nearest-neighbour distance, so the
-        shell closes the holes of a random sampling (the largest are a few spacings wide).
+        Least distance, in cells, from a cell that holds a sample to the cells it adds to the
+        shell.
+    hole_factor : float, default=2.0
+        The shell also reaches this times the sampling spacing (the square root of the mean
+        area per sample), so it closes the holes of a random sampling (a few spacings wide).
     samples_per_region : int, default=48
         Winding numbers evaluated per region of free space.
     random_state : int, Generator or None, default=0
@@ -225,21 +236,22 @@ def occupancy_grid(points: np.ndarray, normals: np.ndarray, *, resolution: int =
     samples_per_region = check_int(samples_per_region, name="samples_per_region", minimum=1)
     rng = check_random_state(random_state)
 
-    tree = cKDTree(points)
-    nn, _ = tree.query(points, k=2)
+    nn, _ = cKDTree(points).query(points, k=2)
     spacing = float(nn[:, 1].mean())
     areas = point_areas(points)
     lo, hi = points.min(axis=0), points.max(axis=0)
     cell = max(float((hi - lo).max()) / resolution, spacing_factor * spacing, 1e-12)
-    origin = lo - _PAD * cell
-    shape = tuple(np.ceil((hi - lo) / cell).astype(int) + 2 * _PAD + 1)
+    # Cells within ``reach`` of a cell holding a sample form the shell; reach in cells.
+    reach = max(float(shell_width), hole_factor * float(np.sqrt(areas.mean())) / cell)
+    pad = _PAD + int(np.ceil(reach))
+    origin = lo - pad * cell
+    shape = tuple(np.ceil((hi - lo) / cell).astype(int) + 2 * pad + 1)
 
     idx = np.clip(np.rint((points - origin) / cell).astype(np.int64), 0, np.array(shape) - 1)
     shell = np.zeros(shape, dtype=bool)
     shell[idx[:, 0], idx[:, 1], idx[:, 2]] = True
-    width = max(shell_width, int(np.ceil(hole_factor * spacing / cell - 0.5)))
-    if width:
-        shell = ndimage.binary_dilation(shell, structure=np.ones((3, 3, 3), bool), iterations=width)
+    if reach > 0:
+        shell = ndimage.distance_transform_edt(~shell) <= reach + 1e-9
 
     regions, n_regions = ndimage.label(~shell)
     occupied = shell.copy()
@@ -254,7 +266,15 @@ def occupancy_grid(points: np.ndarray, normals: np.ndarray, *, resolution: int =
         picks.append(members if len(members) <= want else rng.choice(members, want, replace=False))
     picked = np.concatenate(picks) if picks else np.zeros(0, dtype=np.int64)
     centres = origin + np.column_stack(np.unravel_index(picked, shape)) * cell
-    w_all = np.abs(winding_number(points, normals, centres, areas=areas, beta=1.0)) if len(picked) else picked
+    # Probes on both sides of some samples: about {0, 1} on a closed surface (0 and 0 across
+    # a thin wall), about 1/2 on both sides of an open sheet.
+    probe = rng.choice(len(points), min(_PROBES, len(points)), replace=False)
+    offset = 2.0 * cell * normals[probe]
+    queries = np.vstack([centres, points[probe] + offset, points[probe] - offset])
+    w_queries = np.abs(winding_number(points, normals, queries, areas=areas, beta=1.0))
+    w_all = w_queries[:len(centres)]
+    sides = w_queries[len(centres):].reshape(2, -1)
+    openness = float(np.median(sides.min(axis=0)))
     bounds = np.cumsum([0] + [len(p) for p in picks])
     leaking = []
     for region in range(1, n_regions + 1):
@@ -273,9 +293,9 @@ def occupancy_grid(points: np.ndarray, normals: np.ndarray, *, resolution: int =
     tested = len(w_all)
     ambiguity = unclear / max(tested, 1)
     inside_cells = int((occupied & ~shell).sum())
-    closed = bool(ambiguity < 0.1 and inside_cells > 0)
-    log.debug("occupancy grid %s, cell %.4g, %d free regions, ambiguity %.3f, %d inside cells",
-              shape, cell, n_regions, ambiguity, inside_cells)
+    closed = bool(ambiguity < 0.08 and openness < 0.12)
+    log.debug("occupancy grid %s, cell %.4g, %d free regions, ambiguity %.3f, openness %.3f, %d inside cells",
+              shape, cell, n_regions, ambiguity, openness, inside_cells)
     return OccupancyGrid(origin=origin, cell=cell, occupied=occupied, shell=shell, closed=closed,
                          ambiguity=float(ambiguity))
 
