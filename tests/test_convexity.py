@@ -1,0 +1,118 @@
+"""Tests of pointparts.convexity: pieces, merges, the part tree and recovered parts."""
+
+from __future__ import annotations
+
+import warnings
+
+import numpy as np
+import pytest
+from scipy.sparse import csr_array
+
+from pointparts import datasets
+from pointparts.convexity import convexity_decomposition, merge_pieces, over_segment
+from pointparts.decompose import PartDecomposer, decompose
+from pointparts.errors import InvalidInputError, PointpartsWarning
+from pointparts.evaluation import rand_index_error
+
+FAST = dict(n_samples=500, resolution=64)
+
+
+def _chain(n: int) -> csr_array:
+    g = csr_array((np.ones(n - 1), (np.arange(n - 1), np.arange(1, n))), shape=(n, n))
+    return csr_array(g + g.T)
+
+
+def test_over_segment_follows_visibility_blocks():
+    vis = np.kron(np.eye(3, dtype=bool), np.ones((6, 6), bool))
+    dist = np.abs(np.subtract.outer(np.arange(18.0), np.arange(18.0)))
+    pieces = over_segment(vis, dist, _chain(18), n_pieces=3)
+    assert rand_index_error(pieces, np.repeat([0, 1, 2], 6)) == 0.0
+
+
+def test_merge_stops_at_a_concave_crease_even_when_convex():
+    """Everything sees everything, but a crease separates pieces {0,1} from {2,3}."""
+    vis = np.ones((8, 8), bool)
+    graph = _chain(8)
+    crease = csr_array((np.array([0.9, 0.9]), (np.array([3, 4]), np.array([4, 3]))), shape=(8, 8))
+    tree = merge_pieces(np.repeat([0, 1, 2, 3], 2), vis, graph, crease, kappa=0.1)
+    assert tree.n_auto == 2
+    # The merge across the crease comes last.
+    assert sorted(tree.merges[-1].tolist()) == [4, 5]
+    assert tree.crease[-1] == pytest.approx(0.9)
+    # Without the crease cue the whole thing is one convex part.
+    assert merge_pieces(np.repeat([0, 1, 2, 3], 2), vis, graph, crease, kappa=1.0).n_auto == 1
+
+
+def test_merge_stops_at_weak_convexity():
+    vis = np.kron(np.eye(2, dtype=bool), np.ones((4, 4), bool))
+    tree = merge_pieces(np.repeat([0, 1, 2, 3], 2), vis, _chain(8), csr_array((8, 8)), tau=0.8)
+    assert tree.n_auto == 2
+    np.testing.assert_allclose(tree.convexity[-1], 0.5)
+
+
+@pytest.mark.parametrize("name", ["dumbbell", "snowman", "cross", "ellipsoid"])
+def test_recovers_parts_of_synthetic_shapes(name):
+    shape = datasets.make_shape(name, n_points=4000, random_state=0)
+    result = convexity_decomposition(shape.points, shape.normals, **FAST)
+    assert result.n_parts == shape.n_parts
+    assert rand_index_error(result.labels, shape.labels) < 0.05
+
+
+def test_exact_part_count_and_tree_contract(dumbbell):
+    result = convexity_decomposition(dumbbell.points, dumbbell.normals, n_parts=2, **FAST)
+    tree = result.tree
+    assert result.n_parts == 2
+    assert tree.size[0] == len(dumbbell.points)
+    for node in range(1, tree.n_nodes):
+        assert tree.depth[node] == tree.depth[tree.parent[node]] + 1
+    for node in np.flatnonzero(np.isin(np.arange(tree.n_nodes), tree.parent)):
+        assert tree.size[tree.children(node)].sum() == tree.size[node]
+    assert (0 <= tree.weight).all() and (tree.weight <= 1).all()
+    assert result.labels_at_depth(0).max() == 0
+    assert result.level_labels().shape == (tree.max_depth + 1, len(dumbbell.points))
+    assert tree.representative.max() < len(dumbbell.points)
+    # The merge order is the tree: three parts refine two.
+    finer = convexity_decomposition(dumbbell.points, dumbbell.normals, n_parts=3, **FAST)
+    table = np.zeros((2, 3), int)
+    np.add.at(table, (result.labels, finer.labels), 1)
+    assert ((table > 20).sum(axis=0) == 1).all()
+
+
+def test_deterministic_and_invariant(l_shape):
+    a = convexity_decomposition(l_shape.points, l_shape.normals, **FAST)
+    b = convexity_decomposition(l_shape.points, l_shape.normals, **FAST)
+    assert (a.labels == b.labels).all()
+    moved = convexity_decomposition(l_shape.points * 2.5 + 3.0, l_shape.normals, **FAST)
+    assert rand_index_error(moved.labels, a.labels) < 0.02
+    perm = np.random.default_rng(3).permutation(len(l_shape.points))
+    shuffled = convexity_decomposition(l_shape.points[perm], l_shape.normals[perm], **FAST)
+    assert rand_index_error(shuffled.labels, a.labels[perm]) < 0.05
+
+
+def test_open_cloud_returns_none_and_decompose_falls_back(flat_plane):
+    assert convexity_decomposition(flat_plane.points, flat_plane.normals, **FAST) is None
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always")
+        result = decompose(flat_plane.points, flat_plane.normals, method="convexity")
+    assert any(issubclass(w.category, PointpartsWarning) and "not enclose" in str(w.message) for w in caught)
+    assert result.params["method"] == "fuzzy"
+    assert result.labels.shape == (len(flat_plane.points),)
+
+
+def test_decompose_dispatch_and_estimator(dumbbell):
+    result = decompose(dumbbell.points, dumbbell.normals, method="convexity")
+    assert result.params["method"] == "convexity"
+    assert rand_index_error(result.labels, dumbbell.labels) < 0.05
+    labels = PartDecomposer(n_parts=2, method="convexity").fit_predict(dumbbell.points, dumbbell.normals)
+    assert labels.max() == 1
+    without = decompose(dumbbell.points, method="convexity")  # normals estimated
+    assert rand_index_error(without.labels, dumbbell.labels) < 0.1
+
+
+def test_errors(dumbbell):
+    with pytest.raises(InvalidInputError, match="method"):
+        decompose(dumbbell.points, dumbbell.normals, method="convex")
+    with pytest.raises(InvalidInputError, match="normals"):
+        convexity_decomposition(dumbbell.points, dumbbell.normals[:5])
+    with pytest.raises(InvalidInputError, match="boundary"):
+        convexity_decomposition(dumbbell.points, dumbbell.normals, boundary="none")
