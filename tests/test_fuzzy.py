@@ -163,10 +163,6 @@ def test_fuzzy_partition_medoids_of_two_clusters():
     assert x[fp.representatives].tolist() == [2.0, 102.0]
 
 
-@pytest.mark.xfail(strict=True, reason=(
-    "fuzzy_partition: representatives are documented as the medoid of every cluster, but the "
-    "average-distance stabiliser relabels the clusters without updating them: from [0, 4] the result "
-    "has representatives x = [2, 4] while cluster 1 is {100..104}"))
 def test_fuzzy_partition_representatives_lie_in_their_clusters():
     x = np.r_[np.arange(5.0), 100.0 + np.arange(5.0)]
     fp = fuzzy_partition(line_distances(x), np.array([0, 4]))

@@ -136,16 +136,12 @@ def test_result_is_symmetric_with_zero_diagonal_and_input_unchanged(rng):
 
 
 @pytest.mark.filterwarnings("ignore:Graph has negative weights")
-@pytest.mark.xfail(strict=True, reason="geodesic_distances does not validate weights: a negative edge gives "
-                                       "negative distances after a scipy UserWarning")
 def test_negative_weight_is_rejected():
     graph = directed(2, [(0, 1, -1.0)])
     with pytest.raises(InvalidInputError, match="negative"):
         geodesic_distances(graph)
 
 
-@pytest.mark.xfail(strict=True, reason="geodesic_distances does not validate the graph shape: a non-square "
-                                       "graph raises scipy's ValueError, not InvalidInputError")
 def test_non_square_graph_is_rejected():
     with pytest.raises(InvalidInputError, match="square"):
         geodesic_distances(csr_array(np.ones((2, 3))))

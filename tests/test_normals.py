@@ -131,8 +131,6 @@ def test_errors(call, match):
         call(points)
 
 
-@pytest.mark.xfail(strict=True, reason="orient_normals does not validate normals: 10 normals for 50 points "
-                                       "raise a bare IndexError")
 def test_orient_normals_rejects_mismatched_normals(rng):
     points = rng.random((50, 3))
     with pytest.raises(InvalidInputError, match=r"normals must have one row per point \(50\), got 10"):

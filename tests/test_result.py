@@ -156,9 +156,6 @@ def test_from_dict_errors(data, match):
         PartTree.from_dict(data)
 
 
-@pytest.mark.xfail(strict=True, reason=(
-    "PartTree.from_dict does not check node references: a point_node or parent outside 0..n_nodes-1 "
-    "is accepted and labels_at_depth later fails with a bare IndexError"))
 @pytest.mark.parametrize("change", [
     lambda d: d["point_node"].__setitem__(0, 99),
     lambda d: d["parts"][3].update(parent=9),

@@ -105,7 +105,8 @@ class FuzzyPartition:
     membership : (s, k) float64
         Probability of every point to belong to every cluster.
     representatives : (k,) int64
-        Medoid of every cluster (index into the component).
+        Representative of every cluster (index into the component): with the stabiliser, the
+        medoid of its crisp members.
     n_iter : int
         Representative-update iterations run.
     """
@@ -189,4 +190,14 @@ def fuzzy_partition(distances: np.ndarray, representatives: np.ndarray, *, medoi
             if np.array_equal(new_crisp, crisp):
                 break
             crisp = new_crisp
+        crisp = prob.argmax(axis=1)
+        medoids = []
+        for j in range(len(reps)):
+            members = np.flatnonzero(crisp == j)
+            if members.size == 0:
+                medoids.append(int(reps[j]))
+                continue
+            cost = distances[np.ix_(members, members)].sum(axis=1, dtype=np.float64)
+            medoids.append(int(members[np.argmin(cost)]))
+        reps = np.array(medoids, dtype=np.int64)
     return FuzzyPartition(membership=prob, representatives=reps, n_iter=n_iter)

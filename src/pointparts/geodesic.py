@@ -6,6 +6,7 @@ import numpy as np
 from scipy.sparse import csr_array
 from scipy.sparse.csgraph import dijkstra
 
+from .errors import InvalidInputError
 from .neighborhood import connected_parts, symmetrize
 
 __all__ = ["geodesic_distances"]
@@ -40,6 +41,11 @@ def geodesic_distances(graph: csr_array, *, dtype: type = np.float32) -> np.ndar
     (m, m) ndarray
         Symmetric, zero on the diagonal.
 
+    Raises
+    ------
+    InvalidInputError
+        If the graph is not square or an edge weight is negative.
+
     Examples
     --------
     >>> g = csr_array(np.array([[0, 1.0, 0], [0, 0, 2.0], [0, 0, 0]]))
@@ -47,6 +53,12 @@ def geodesic_distances(graph: csr_array, *, dtype: type = np.float32) -> np.ndar
     [[0.0, 1.0, 3.0], [1.0, 0.0, 2.0], [3.0, 2.0, 0.0]]
     """
     graph = csr_array(graph)
+    if graph.ndim != 2 or graph.shape[0] != graph.shape[1]:
+        msg = f"graph must be a square matrix, got shape {graph.shape}"
+        raise InvalidInputError(msg)
+    if graph.nnz and (graph.data < 0).any():
+        msg = "graph edge weights must be non-negative"
+        raise InvalidInputError(msg)
     m = graph.shape[0]
     dist = _shortest_paths(graph, np.arange(m), dtype)
     np.minimum(dist, dist.T, out=dist)

@@ -7,7 +7,7 @@ from scipy.sparse import coo_array
 from scipy.sparse.csgraph import breadth_first_order, connected_components, minimum_spanning_tree
 from scipy.spatial import cKDTree
 
-from ._validation import check_int, check_points
+from ._validation import check_int, check_normals, check_points
 
 __all__ = ["estimate_normals", "orient_normals", "surface_variation"]
 
@@ -92,7 +92,7 @@ def orient_normals(points: np.ndarray, normals: np.ndarray, *, n_neighbors: int 
     True
     """
     points = check_points(points)
-    normals = np.array(normals, dtype=np.float64, copy=True)
+    normals = check_normals(normals, len(points))
     n = len(points)
     if n < 2:
         return normals

@@ -82,6 +82,12 @@ class PartTree:
         if n == 0 or self.parent[0] != -1:
             msg = "PartTree node 0 must be the root (parent -1)"
             raise InvalidInputError(msg)
+        if n > 1 and not np.all((self.parent[1:] >= 0) & (self.parent[1:] < np.arange(1, n))):
+            msg = "PartTree.parent must name an earlier node for every node but the root"
+            raise InvalidInputError(msg)
+        if len(self.point_node) and (self.point_node.min() < 0 or self.point_node.max() >= n):
+            msg = f"PartTree.point_node must hold node ids in 0..{n - 1}"
+            raise InvalidInputError(msg)
 
     @property
     def n_nodes(self) -> int:
