@@ -126,21 +126,6 @@ def test_delta_one_is_pure_euclidean_length():
     np.testing.assert_allclose([edges.weights[0, 1], edges.weights[1, 2]], [1 / 1.5, 2 / 1.5], rtol=1e-12)
 
 
-def test_close_creases_raises_an_edge_between_crease_points():
-    # 0 - 1 is flat; 0 - 2 is a concave edge with ang 0.5, 1 - 3 one with ang 1 - cos 30deg.
-    # With close_creases the flat edge between the crease points 0 and 1 costs the weaker one.
-    s30, c30 = 0.5, np.cos(np.pi / 6)
-    points = np.array([[0.0, 0, 0], [0, 1, 0], [1, 0, 0], [1, 1, 0]])
-    normals = np.array([[0.0, 0, 1], [0, 0, 1], [-S60, 0, C60], [-s30, 0, c30]])
-    graph = edge_graph(4, [(0, 1), (0, 2), (1, 3)])
-    plain = edge_distances(graph, points, normals)
-    closed = edge_distances(graph, points, normals, close_creases=True)
-    assert plain.angular[0, 1] == 0.0
-    np.testing.assert_allclose(closed.angular[0, 1], 1.0 - c30, rtol=1e-12)
-    np.testing.assert_allclose(closed.angular[0, 2], plain.angular[0, 2], rtol=1e-12)
-    assert closed.weights[0, 1] > plain.weights[0, 1]
-
-
 def test_all_weights_strictly_positive(sphere, flat_plane):
     points, normals = sphere
     graph = knn_graph(points, n_neighbors=8)

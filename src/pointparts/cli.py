@@ -43,6 +43,10 @@ def _add_decompose_options(p: argparse.ArgumentParser, *, parts: bool = True) ->
                    help="weight of the angular term on convex edges (default: 0.1)")
     g.add_argument("--eta-concave", type=float, default=1.0, metavar="X",
                    help="weight of the angular term on concave edges (default: 1.0)")
+    g.add_argument("--concavity", choices=("either", "sum"), default="either",
+                   help="concavity test: either tangent-plane test, or the paper-style sum (default: either)")
+    g.add_argument("--priority", choices=("sized", "paper"), default="sized",
+                   help="split order: eq. (5) times part size, or eq. (5) alone (default: sized)")
     g.add_argument("--seed", type=int, default=0, help="random seed (default: 0)")
 
 
@@ -58,6 +62,8 @@ def _method_kwargs(args: argparse.Namespace) -> dict:
         delta=args.delta,
         eta_convex=args.eta_convex,
         eta_concave=args.eta_concave,
+        concavity=args.concavity,
+        priority=args.priority,
         random_state=args.seed,
         method=args.method,
     )

@@ -79,6 +79,7 @@ def decompose(
     eta_convex: float = 0.1,
     eta_concave: float = 1.0,
     boundary: str = "mincut",
+    concavity: str = "either",
     priority: str = "sized",
     medoid_power: float = 2.0,
     average_refine: bool = True,
@@ -118,6 +119,9 @@ def decompose(
         Angular scale for convex and concave pairs.
     boundary : {"mincut", "argmax"}, default="mincut"
         Labelling of the fuzzy band between parts.
+    concavity : {"either", "sum"}, default="either"
+        Concavity test of a pair: concave when either point lies above the other's tangent
+        plane, or the specification's symmetric sum of the two tests (see ``is_concave``).
     priority : {"sized", "paper"}, default="sized"
         Priority of a part: the paper's eq. (5), or eq. (5) times the part's share of points.
     medoid_power : float, default=2.0
@@ -187,6 +191,7 @@ def decompose(
         eta_convex=check_float(eta_convex, name="eta_convex", low=0.0),
         eta_concave=check_float(eta_concave, name="eta_concave", low=0.0),
         boundary=check_option(boundary, ("mincut", "argmax"), name="boundary"),
+        concavity=check_option(concavity, ("either", "sum"), name="concavity"),
         priority=check_option(priority, ("sized", "paper"), name="priority"),
         medoid_power=check_float(medoid_power, name="medoid_power", low=0.0),
         average_refine=bool(average_refine),
@@ -227,7 +232,7 @@ def decompose(
                 nbr = knn_graph(bp, n_neighbors=params["n_neighbors"])
         with stage("edge distances"):
             edges = edge_distances(nbr, bp, bn, delta=params["delta"], eta_convex=params["eta_convex"],
-                                   eta_concave=params["eta_concave"])
+                                   eta_concave=params["eta_concave"], concavity=params["concavity"])
         with stage("shortest paths"):
             dist = geodesic_distances(edges.weights)
         with stage("hierarchical clustering"):
@@ -290,7 +295,7 @@ class PartDecomposer:
     def __init__(self, n_parts: int | None = None, *, max_depth: int | None = None, mode: str = "kway",
                  graph: str = "delaunay", n_neighbors: int = 22, base_size: int = 3000, delta: float = 0.02,
                  eta_convex: float = 0.1, eta_concave: float = 1.0, boundary: str = "mincut",
-                 priority: str = "sized", medoid_power: float = 2.0, average_refine: bool = True,
+                 concavity: str = "either", priority: str = "sized", medoid_power: float = 2.0, average_refine: bool = True,
                  max_parts: int = 20, random_state: int | None = 0, method: str = "fuzzy") -> None:
         self.n_parts = n_parts
         self.max_depth = max_depth
@@ -302,6 +307,7 @@ class PartDecomposer:
         self.eta_convex = eta_convex
         self.eta_concave = eta_concave
         self.boundary = boundary
+        self.concavity = concavity
         self.priority = priority
         self.medoid_power = medoid_power
         self.average_refine = average_refine
@@ -313,7 +319,7 @@ class PartDecomposer:
         """The constructor's parameters."""
         return {name: getattr(self, name) for name in (
             "n_parts", "max_depth", "mode", "graph", "n_neighbors", "base_size", "delta", "eta_convex",
-            "eta_concave", "boundary", "priority", "medoid_power", "average_refine", "max_parts",
+            "eta_concave", "boundary", "concavity", "priority", "medoid_power", "average_refine", "max_parts",
             "random_state", "method")}
 
     def fit(self, points: Any, normals: Any = None) -> PartDecomposer:

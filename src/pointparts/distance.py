@@ -78,17 +78,12 @@ class EdgeDistances:
 
 def edge_distances(graph: csr_array, points: np.ndarray, normals: np.ndarray, *, delta: float = 0.02,
                    eta_convex: float = 0.1, eta_concave: float = 1.0, tol: float = 0.0,
-                   concavity: str = "either", close_creases: bool = False) -> EdgeDistances:
+                   concavity: str = "either") -> EdgeDistances:
     """Weight the edges of ``graph`` by the paper's eq. (1)-(3).
 
     ``w(i, j) = δ · geod(i, j) / mean(geod) + (1 - δ) · ang(i, j) / mean(ang)``, with
     ``geod = ||p_i - p_j||`` and ``ang = η · (1 - N_i · N_j)``, η = ``eta_concave`` on
     concave pairs and ``eta_convex`` on convex ones.
-
-    With ``close_creases`` (our addition), an edge whose two ends both lie on a concave crease
-    costs at least the smaller of their crease strengths (a point's crease strength being the
-    largest concave ``ang`` of its edges), so a single shallow edge between two crease points
-    cannot leak a shortest path through the crease.
 
     Parameters
     ----------
@@ -105,8 +100,6 @@ def edge_distances(graph: csr_array, points: np.ndarray, normals: np.ndarray, *,
         Concavity tolerance τ_c of :func:`is_concave`.
     concavity : {"either", "sum"}, default="either"
         Rule of :func:`is_concave`.
-    close_creases : bool, default=False
-        Raise the angular term of edges between crease points, see above.
 
     Returns
     -------
@@ -140,12 +133,6 @@ def edge_distances(graph: csr_array, points: np.ndarray, normals: np.ndarray, *,
     ang = np.where(concave, eta_concave, eta_convex) * (1.0 - cos)
     mean_geod = float(geod.mean()) if geod.size else 1.0
     mean_ang = float(ang.mean()) if ang.size else 0.0
-    if close_creases and ang.size:
-        strength = np.zeros(len(points))
-        crease_ang = np.where(concave, ang, 0.0)
-        np.maximum.at(strength, i, crease_ang)
-        np.maximum.at(strength, j, crease_ang)
-        ang = np.maximum(ang, np.minimum(strength[i], strength[j]))
     weight = delta * geod / max(mean_geod, 1e-300)
     if mean_ang > 0:
         weight = weight + (1.0 - delta) * ang / mean_ang
