@@ -145,3 +145,17 @@ def test_negative_weight_is_rejected():
 def test_non_square_graph_is_rejected():
     with pytest.raises(InvalidInputError, match="square"):
         geodesic_distances(csr_array(np.ones((2, 3))))
+
+
+def test_worker_processes_give_the_same_distances():
+    # A 45 x 45 grid (2025 nodes) is large enough for the work to be shared by two processes.
+    n = 45
+    idx = np.arange(n * n).reshape(n, n)
+    rows = np.concatenate([idx[:, :-1].ravel(), idx[:-1, :].ravel()])
+    cols = np.concatenate([idx[:, 1:].ravel(), idx[1:, :].ravel()])
+    weights = 1.0 + (rows % 7) / 10.0
+    graph = csr_array((weights, (rows, cols)), shape=(n * n, n * n))
+    serial = geodesic_distances(graph, dtype=np.float64, n_jobs=1)
+    shared = geodesic_distances(graph, dtype=np.float64, n_jobs=2)
+    np.testing.assert_array_equal(serial, shared)
+    assert np.isfinite(serial).all()

@@ -21,7 +21,7 @@ from ._validation import (
     check_random_state,
 )
 from .distance import edge_distances
-from .errors import NotFittedError, PointpartsWarning
+from .errors import InvalidInputError, NotFittedError, PointpartsWarning
 from .geodesic import geodesic_distances
 from .hierarchy import SplitOptions, build_hierarchy
 from .neighborhood import delaunay_graph, knn_graph, symmetrize
@@ -85,6 +85,7 @@ def decompose(
     average_refine: bool = True,
     max_parts: int = 20,
     random_state: int | np.random.Generator | None = 0,
+    n_jobs: int | None = -1,
     progress: bool = False,
     method: str = "fuzzy",
 ) -> Decomposition:
@@ -133,6 +134,9 @@ def decompose(
     random_state : int, Generator or None, default=0
         Seed. The method has no random step today; the seed is kept for reproducibility of
         future randomised stages and recorded in ``params``.
+    n_jobs : int or None, default=-1
+        Processes for the all-pairs shortest paths, the costliest stage (-1: one per core;
+        Linux only, see ``geodesic_distances``). Results do not depend on it.
     progress : bool, default=False
         Show progress of the stages on stderr.
     method : {"fuzzy", "convexity"}, default="fuzzy"
@@ -201,6 +205,9 @@ def decompose(
         method=check_option(method, ("fuzzy", "convexity"), name="method"),
     )
     check_random_state(random_state)
+    if check_int(n_jobs, name="n_jobs", allow_none=True) == 0:
+        msg = "n_jobs must be a positive number of processes, -1 (all cores) or None, got 0"
+        raise InvalidInputError(msg)
     # Work in a centred, unit-sized frame: results do not depend on position or scale.
     centre = points.mean(axis=0)
     scale = float(np.linalg.norm(points - centre, axis=1).max()) or 1.0
@@ -234,7 +241,7 @@ def decompose(
             edges = edge_distances(nbr, bp, bn, delta=params["delta"], eta_convex=params["eta_convex"],
                                    eta_concave=params["eta_concave"], concavity=params["concavity"])
         with stage("shortest paths"):
-            dist = geodesic_distances(edges.weights)
+            dist = geodesic_distances(edges.weights, n_jobs=n_jobs)
         with stage("hierarchical clustering"):
             options = SplitOptions(
                 n_parts=params["n_parts"], max_depth=params["max_depth"], mode=params["mode"],
@@ -296,7 +303,8 @@ class PartDecomposer:
                  graph: str = "delaunay", n_neighbors: int = 22, base_size: int = 3000, delta: float = 0.02,
                  eta_convex: float = 0.1, eta_concave: float = 1.0, boundary: str = "mincut",
                  concavity: str = "either", priority: str = "sized", medoid_power: float = 2.0, average_refine: bool = True,
-                 max_parts: int = 20, random_state: int | None = 0, method: str = "fuzzy") -> None:
+                 max_parts: int = 20, random_state: int | None = 0, n_jobs: int | None = -1,
+                 method: str = "fuzzy") -> None:
         self.n_parts = n_parts
         self.max_depth = max_depth
         self.mode = mode
@@ -313,6 +321,7 @@ class PartDecomposer:
         self.average_refine = average_refine
         self.max_parts = max_parts
         self.random_state = random_state
+        self.n_jobs = n_jobs
         self.method = method
 
     def get_params(self) -> dict[str, Any]:
@@ -320,7 +329,7 @@ class PartDecomposer:
         return {name: getattr(self, name) for name in (
             "n_parts", "max_depth", "mode", "graph", "n_neighbors", "base_size", "delta", "eta_convex",
             "eta_concave", "boundary", "concavity", "priority", "medoid_power", "average_refine", "max_parts",
-            "random_state", "method")}
+            "random_state", "n_jobs", "method")}
 
     def fit(self, points: Any, normals: Any = None) -> PartDecomposer:
         """Decompose ``points`` (n, 3) with optional ``normals`` (n, 3); return self."""
