@@ -23,7 +23,8 @@ def cloud_xyz(tmp_path_factory):
 def test_decompose_writes_labels_in_input_order(cloud_xyz, tmp_path, capsys):
     path, shape = cloud_xyz
     out, labels, tree = tmp_path / "out.ply", tmp_path / "labels.txt", tmp_path / "tree.json"
-    assert main(["-q", "decompose", str(path), "-o", str(out), "--labels", str(labels), "--tree", str(tree)]) == 0
+    argv = ["-q", "decompose", str(path), "-o", str(out), "--labels", str(labels), "--tree", str(tree)]
+    assert main(argv) == 0
     written = np.loadtxt(labels, dtype=np.int64)
     assert written.shape == (len(shape.points),)
     n_parts = len(np.unique(written))

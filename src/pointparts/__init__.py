@@ -12,9 +12,9 @@ from .errors import (
     PointpartsError,
     PointpartsWarning,
 )
+from .io import PointCloudData, read_points, write_points
 from .render import load_result, render_levels, save_png, tree_from_levels
 from .result import Decomposition, PartTree, relabel_sequential
-from .io import PointCloudData, read_points, write_points
 from .sampling import MeshSample, sample_surface
 from .viewer import viewer_figure, write_html
 

@@ -248,7 +248,8 @@ def decompose(
                 max_parts=params["max_parts"], priority=params["priority"], boundary=params["boundary"],
                 medoid_power=params["medoid_power"], average_refine=params["average_refine"],
             )
-            hier = build_hierarchy(dist, symmetrize(nbr), symmetrize(edges.angular), symmetrize(edges.concave), bn,
+            hier = build_hierarchy(dist, symmetrize(nbr), symmetrize(edges.angular),
+                                   symmetrize(edges.concave), bn,
                                    mean_angular=edges.mean_angular, options=options)
 
     point_node = hier.base_node[base.patch]
@@ -302,9 +303,9 @@ class PartDecomposer:
     def __init__(self, n_parts: int | None = None, *, max_depth: int | None = None, mode: str = "kway",
                  graph: str = "delaunay", n_neighbors: int = 22, base_size: int = 3000, delta: float = 0.02,
                  eta_convex: float = 0.1, eta_concave: float = 1.0, boundary: str = "mincut",
-                 concavity: str = "either", priority: str = "sized", medoid_power: float = 2.0, average_refine: bool = True,
-                 max_parts: int = 20, random_state: int | None = 0, n_jobs: int | None = -1,
-                 method: str = "fuzzy") -> None:
+                 concavity: str = "either", priority: str = "sized", medoid_power: float = 2.0,
+                 average_refine: bool = True, max_parts: int = 20, random_state: int | None = 0,
+                 n_jobs: int | None = -1, method: str = "fuzzy") -> None:
         self.n_parts = n_parts
         self.max_depth = max_depth
         self.mode = mode

@@ -226,7 +226,8 @@ class _Builder:
             return []
         sub = np.ix_(members, members)
         labels, fuzzy = refine_boundaries(self.graph[sub], self.angular[sub], fp.membership,
-                                          mean_angular=self.mean_angular, band=opts.band, method=opts.boundary)
+                                          mean_angular=self.mean_angular, band=opts.band,
+                                          method=opts.boundary)
         if automatic:
             labels = self.merge_uncreased(members, labels)
         groups = [members[labels == c] for c in range(fp.n_clusters)]

@@ -71,7 +71,8 @@ def _tangent_basis(normal: np.ndarray) -> np.ndarray:
     return np.stack([u, np.cross(normal, u)])
 
 
-def delaunay_graph(points: np.ndarray, normals: np.ndarray | None = None, *, n_neighbors: int = 22) -> csr_array:
+def delaunay_graph(points: np.ndarray, normals: np.ndarray | None = None, *,
+                   n_neighbors: int = 22) -> csr_array:
     """Directed local-Delaunay graph: i -> j for the one-ring of i (Floater & Reimers 2001).
 
     The ``n_neighbors`` points nearest to p_i are projected with p_i onto its tangent plane

@@ -60,7 +60,8 @@ def face_normals(vertices: np.ndarray, faces: np.ndarray) -> tuple[np.ndarray, n
 
 
 def sample_surface(
-    vertices: np.ndarray, faces: np.ndarray, n_points: int, *, random_state: int | np.random.Generator | None = 0
+    vertices: np.ndarray, faces: np.ndarray, n_points: int, *,
+    random_state: int | np.random.Generator | None = 0,
 ) -> MeshSample:
     """Sample points uniformly by area on a triangle mesh.
 
