@@ -717,7 +717,8 @@ def run_benchmark(
     random_state : int, default=0
         Seed of sampling and method, the same for every model.
     jobs : int, default=1
-        Worker processes (one model per task).
+        Worker processes (one model per task). With ``jobs > 1`` the default method runs
+        with ``n_jobs=1`` unless ``method_options`` says otherwise.
     method : callable, default=None
         Segmentation method (see :func:`evaluate_model`); None uses
         :func:`pointparts.decompose.decompose`.
@@ -751,8 +752,16 @@ def run_benchmark(
     if parts == "bymodel":
         for model in models:
             _target_parts(model, parts)
+    options = dict(method_options or {})
+    if jobs > 1 and method is None and "n_jobs" not in options:
+        import inspect
+
+        from .decompose import decompose
+
+        if "n_jobs" in inspect.signature(decompose).parameters:
+            options["n_jobs"] = 1  # one process per model already; do not oversubscribe the cores
     kwargs = dict(n_points=n_points, parts=parts, use_normals=use_normals, weighting=weighting,
-                  method_options=dict(method_options or {}), random_state=random_state, method=method)
+                  method_options=options, random_state=random_state, method=method)
     start = time.perf_counter()
     tasks = [(m, kwargs) for m in models]
     if jobs == 1 or len(models) == 1:
