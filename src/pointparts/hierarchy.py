@@ -228,6 +228,8 @@ class _Builder:
         labels, fuzzy = refine_boundaries(self.graph[sub], self.angular[sub], fp.membership,
                                           mean_angular=self.mean_angular, band=opts.band,
                                           method=opts.boundary)
+        if len(np.unique(labels)) < 2:
+            labels = fp.membership.argmax(axis=1)  # the cut swallowed a cluster: keep the clustering's
         if automatic:
             labels = self.merge_uncreased(members, labels)
         groups = [members[labels == c] for c in range(fp.n_clusters)]
