@@ -135,3 +135,18 @@ def test_orient_normals_rejects_mismatched_normals(rng):
     points = rng.random((50, 3))
     with pytest.raises(InvalidInputError, match=r"normals must have one row per point \(50\), got 10"):
         orient_normals(points, points[:10])
+
+
+def test_smooth_normals_follow_the_surface_and_keep_the_given_signs(rng):
+    # A sphere whose given normals are noisy and half of them point inward: the smoothed
+    # normals are radial again and keep each point's given side.
+    from pointparts.normals import smooth_normals
+
+    p = rng.normal(size=(2000, 3))
+    p /= np.linalg.norm(p, axis=1, keepdims=True)
+    given = p + 0.3 * rng.normal(size=p.shape)
+    given[::2] *= -1
+    out = smooth_normals(p, given)
+    cos = np.sum(out * p, axis=1)
+    assert np.all(np.abs(cos) > 0.99)
+    assert np.all(np.sign(cos) == np.sign(np.sum(given * p, axis=1)))

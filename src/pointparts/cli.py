@@ -47,6 +47,8 @@ def _add_decompose_options(p: argparse.ArgumentParser, *, parts: bool = True) ->
                    help="concavity test: either tangent-plane test, or the paper-style sum (default: either)")
     g.add_argument("--priority", choices=("sized", "paper"), default="sized",
                    help="split order: eq. (5) times part size, or eq. (5) alone (default: sized)")
+    g.add_argument("--smooth-normals", action="store_true",
+                   help="replace given normals by PCA normals signed like them (smooths facet noise)")
     g.add_argument("--seed", type=int, default=0, help="random seed (default: 0)")
 
 
@@ -64,6 +66,7 @@ def _method_kwargs(args: argparse.Namespace) -> dict:
         eta_concave=args.eta_concave,
         concavity=args.concavity,
         priority=args.priority,
+        smooth_normals=args.smooth_normals,
         random_state=args.seed,
         method=args.method,
     )

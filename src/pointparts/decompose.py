@@ -26,6 +26,7 @@ from .geodesic import geodesic_distances
 from .hierarchy import SplitOptions, build_hierarchy
 from .neighborhood import delaunay_graph, knn_graph, symmetrize
 from .normals import estimate_normals
+from .normals import smooth_normals as _smooth_normals
 from .result import Decomposition, PartTree, relabel_sequential
 from .simplify import simplify
 
@@ -84,6 +85,7 @@ def decompose(
     medoid_power: float = 2.0,
     average_refine: bool = True,
     max_parts: int = 20,
+    smooth_normals: bool = False,
     random_state: int | np.random.Generator | None = 0,
     n_jobs: int | None = -1,
     progress: bool = False,
@@ -131,6 +133,9 @@ def decompose(
         Katz & Tal's average-distance stabiliser of the memberships.
     max_parts : int, default=20
         Cap on the number of parts when it is chosen automatically.
+    smooth_normals : bool, default=False
+        With given normals, use the PCA normals of the cloud instead, signed like the given
+        ones (see ``normals.smooth_normals``).
     random_state : int, Generator or None, default=0
         Seed. The method has no random step today; the seed is kept for reproducibility of
         future randomised stages and recorded in ``params``.
@@ -202,6 +207,7 @@ def decompose(
         max_parts=check_int(max_parts, name="max_parts", minimum=1),
         random_state=random_state if isinstance(random_state, (int, type(None))) else "Generator",
         normals_given=normals is not None,
+        smooth_normals=bool(smooth_normals),
         method=check_option(method, ("fuzzy", "convexity"), name="method"),
     )
     check_random_state(random_state)
@@ -217,6 +223,9 @@ def decompose(
         if normals is None:
             with stage("estimating normals"):
                 normals = estimate_normals(local)
+        elif params["smooth_normals"]:
+            with stage("smoothing normals"):
+                normals = _smooth_normals(local, normals)
         if params["method"] == "convexity":
             with stage("parts by convexity"):
                 from .convexity import convexity_decomposition

@@ -9,7 +9,7 @@ from scipy.spatial import cKDTree
 
 from ._validation import check_int, check_normals, check_points
 
-__all__ = ["estimate_normals", "orient_normals", "surface_variation"]
+__all__ = ["estimate_normals", "orient_normals", "smooth_normals", "surface_variation"]
 
 _CHUNK = 200_000
 
@@ -169,3 +169,40 @@ def estimate_normals(points: np.ndarray, *, n_neighbors: int = 16, orient: bool 
     if orient:
         normals = orient_normals(points, normals)
     return normals
+
+
+def smooth_normals(points: np.ndarray, normals: np.ndarray, *, n_neighbors: int = 16) -> np.ndarray:
+    """PCA normals of the cloud, each signed to agree with the given normal of its point.
+
+    Given normals that are exact per facet (a coarse mesh's face normals, say) jump at every
+    facet edge; the PCA normals over ``n_neighbors`` points vary smoothly, and the given
+    normals still settle the orientation, so no spanning tree is needed.
+
+    Parameters
+    ----------
+    points : (n, 3) float64
+    normals : (n, 3) float64
+        Oriented normals.
+    n_neighbors : int, default=16
+        Points in each PCA neighbourhood, the point included.
+
+    Returns
+    -------
+    (n, 3) float64
+        Unit normals.
+
+    Examples
+    --------
+    >>> g = np.stack(np.meshgrid(np.arange(6.0), np.arange(6.0)), -1).reshape(-1, 2)
+    >>> plane = np.column_stack([g, np.zeros(36)])
+    >>> tilted = np.tile([0.3, 0.0, -1.0], (36, 1))
+    >>> smooth_normals(plane, tilted)[0, 2]
+    np.float64(-1.0)
+    """
+    points = check_points(points, min_points=3)
+    normals = check_normals(normals, len(points))
+    n_neighbors = check_int(n_neighbors, name="n_neighbors", minimum=3)
+    pca, _ = _local_pca(points, n_neighbors)
+    sign = np.sign(np.einsum("ij,ij->i", pca, normals))
+    sign[sign == 0] = 1.0
+    return pca * sign[:, None]
