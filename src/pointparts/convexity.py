@@ -152,14 +152,16 @@ class MergeTree:
 
 
 def merge_pieces(pieces: np.ndarray, visibility: np.ndarray, graph: csr_array, crease: csr_array, *,
-                 tau: float = 0.8, kappa: float = 0.1, crease_weight: float = 0.5) -> MergeTree:
+                 tau: float = 0.8, kappa: float = 0.1, smooth: float = 0.0,
+                 crease_weight: float = 0.5, measure: str = "union") -> MergeTree:
     """Merge adjacent pieces best first while their union stays weakly convex and uncreased.
 
     The score of merging adjacent clusters a and b is
     ``conv(a ∪ b) - crease_weight · crease(a, b)``, ``conv`` the fraction of mutually visible
     sample pairs and ``crease`` the mean of the concave angular distance over the graph edges
-    between them. Merges that keep ``conv ≥ tau`` and ``crease ≤ kappa`` come first; the
-    number of clusters when none is left is :attr:`MergeTree.n_auto`. The remaining merges,
+    between them. Merges that keep ``conv ≥ tau`` and ``crease ≤ kappa``, or that cross no
+    crease at all (``crease < smooth``: the two sides of a thin wall, a cup's body), come
+    first; the number of clusters when none is left is :attr:`MergeTree.n_auto`. The remaining merges,
     still best first (non-adjacent clusters last), complete the tree.
 
     Parameters
@@ -176,8 +178,13 @@ def merge_pieces(pieces: np.ndarray, visibility: np.ndarray, graph: csr_array, c
         Weak-convexity threshold.
     kappa : float, default=0.1
         Largest mean crease a merge may cross.
+    smooth : float, default=0.0
+        Merges whose mean crease is below this are allowed whatever their convexity.
     crease_weight : float, default=0.5
         Weight of the crease in the merge order.
+    measure : {"union", "cross"}, default="union"
+        ``conv`` is the fraction of visible pairs in a ∪ b, or only of the pairs between a and
+        b (which a small part cannot pass by being small).
 
     Returns
     -------
@@ -193,6 +200,7 @@ def merge_pieces(pieces: np.ndarray, visibility: np.ndarray, graph: csr_array, c
     ([[1, 2], [0, 3]], 2)
     """
     tau = check_float(tau, name="tau", low=0.0, high=1.0)
+    measure = check_option(measure, ("union", "cross"), name="measure")
     kappa = check_float(kappa, name="kappa", low=0.0)
     p = int(pieces.max()) + 1
     onehot = np.zeros((len(pieces), p))
@@ -222,7 +230,10 @@ def merge_pieces(pieces: np.ndarray, visibility: np.ndarray, graph: csr_array, c
         sub_vis = vis[np.ix_(ids, ids)]
         diag = np.diag(sub_vis)
         pair_size = size[ids][:, None] + size[ids][None, :]
-        union = (diag[:, None] + diag[None, :] + 2.0 * sub_vis) / pair_size**2
+        if measure == "union":
+            union = (diag[:, None] + diag[None, :] + 2.0 * sub_vis) / pair_size**2
+        else:
+            union = sub_vis / np.maximum(np.outer(size[ids], size[ids]), 1.0)
         n_edges = edges[np.ix_(ids, ids)]
         n_edges = n_edges + n_edges.T
         adjacent = n_edges > 0
@@ -230,7 +241,7 @@ def merge_pieces(pieces: np.ndarray, visibility: np.ndarray, graph: csr_array, c
                           / np.maximum(n_edges, 1.0), np.inf)
         score = union - crease_weight * np.where(adjacent, crease, 0.0)
         np.fill_diagonal(score, -np.inf)
-        allowed = adjacent & (union >= tau) & (crease <= kappa)
+        allowed = adjacent & (((union >= tau) & (crease <= kappa)) | (crease < smooth))
         np.fill_diagonal(allowed, False)
         if n_auto is None and not allowed.any():
             n_auto = len(ids)
@@ -301,7 +312,9 @@ def convexity_decomposition(
     resolution: int = 128,
     n_pieces: int = 24,
     tau: float = 0.8,
-    kappa: float = 0.1,
+    kappa: float = 0.2,
+    smooth: float = 0.02,
+    measure: str = "cross",
     sigma: float = 0.5,
     delta: float = 0.5,
     boundary: str = "mincut",
@@ -324,8 +337,13 @@ def convexity_decomposition(
         Pieces of the over-segmentation (at least ``n_parts``).
     tau : float, default=0.8
         Weak-convexity threshold of a merge.
-    kappa : float, default=0.1
+    kappa : float, default=0.2
         Largest mean concave angular distance along a boundary a merge may cross.
+    smooth : float, default=0.02
+        Adjacent parts whose boundary's mean concave angular distance is below this merge
+        even when their union is not weakly convex.
+    measure : {"union", "cross"}, default="cross"
+        Visibility measure of a merge, see :func:`merge_pieces`.
     sigma : float, default=0.5
         Width of the distance kernel of the over-segmentation.
     delta : float, default=0.5
@@ -384,7 +402,8 @@ def convexity_decomposition(
     n_pieces = min(max(n_pieces, (n_parts or 0) + 4), s)
     pieces = over_segment(vis, dist, graph, n_pieces=n_pieces, sigma=sigma, random_state=rng)
     p = int(pieces.max()) + 1
-    merge = merge_pieces(pieces, vis, graph, crease, tau=tau, kappa=kappa)
+    merge = merge_pieces(pieces, vis, graph, crease, tau=tau, kappa=kappa, smooth=smooth,
+                         measure=measure)
     k = merge.n_auto if n_parts is None else n_parts
     if k > p:
         import warnings
@@ -436,8 +455,8 @@ def convexity_decomposition(
     tree = PartTree(parent=parent, depth=depth, size=size, representative=representative, weight=weight,
                     point_node=point_node)
     params = dict(n_parts=n_parts, n_samples=n_samples, resolution=resolution, n_pieces=n_pieces, tau=tau,
-                  kappa=kappa, sigma=sigma, delta=delta, boundary=boundary, n_auto=int(merge.n_auto),
-                  grid_ambiguity=float(grid.ambiguity))
+                  kappa=kappa, smooth=smooth, measure=measure, sigma=sigma, delta=delta, boundary=boundary,
+                  n_auto=int(merge.n_auto), grid_ambiguity=float(grid.ambiguity))
     log.debug("convexity: %d samples, %d pieces, %d parts (automatic %d)", s, p, len(leaves), merge.n_auto)
     return Decomposition(labels=relabel_sequential(point_node), tree=tree, membership=None,
                          boundary_mask=band, base_indices=samples, patch=patch, normals=normals,
