@@ -52,9 +52,10 @@ class SplitOptions:
         radians (see ``min_crease_edges`` and ``crease_fraction``); mean distance in the part
         below ``tau_avg`` times that of the whole object.
     tau_cut : float
-        With automatic stopping, a child whose cut edges have a mean concave angular distance
-        below ``tau_cut`` times the graph's mean angular distance is merged back into its
-        neighbour: the cut did not follow a concave crease.
+        With automatic stopping, two neighbouring children whose common boundary has a mean
+        concave angular distance below ``tau_cut`` times the graph's mean angular distance are
+        merged back: the cut did not follow a concave crease. 0.25 was chosen on psb-dev
+        (mean Rand Index error with automatic part counts 0.268, against 0.343 with 2.0).
     min_crease_edges, crease_fraction : int, float
         A part has a concave crease when at least ``max(min_crease_edges, crease_fraction ·
         its edge count)`` of its edges are concave and sharper than ``tau_ang``.
@@ -75,7 +76,7 @@ class SplitOptions:
     tau_rep: float = 0.1
     tau_ang: float = 0.3
     tau_avg: float = 0.2
-    tau_cut: float = 2.0
+    tau_cut: float = 0.25
     min_crease_edges: int = 4
     crease_fraction: float = 0.002
     min_split_size: int = 10
