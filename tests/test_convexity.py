@@ -116,3 +116,16 @@ def test_errors(dumbbell):
         convexity_decomposition(dumbbell.points, dumbbell.normals[:5])
     with pytest.raises(InvalidInputError, match="boundary"):
         convexity_decomposition(dumbbell.points, dumbbell.normals, boundary="none")
+
+
+def test_max_depth_flattens_the_tree_and_membership_is_first_split():
+    shape = datasets.cross(4000, random_state=0)
+    deep = convexity_decomposition(shape.points, shape.normals, n_parts=5, **FAST)
+    flat = convexity_decomposition(shape.points, shape.normals, n_parts=5, max_depth=1, **FAST)
+    assert deep.max_depth > 1 and flat.max_depth == 1
+    assert flat.n_parts == 5 and rand_index_error(flat.labels, deep.labels) == 0.0
+    assert len(flat.tree.children(0)) == 5
+    assert flat.membership.shape == (4000, 5)
+    np.testing.assert_allclose(flat.membership.sum(axis=1), 1.0)
+    assert np.array_equal(flat.membership.argmax(axis=1), flat.labels_at_depth(1)) or \
+        rand_index_error(flat.membership.argmax(axis=1), flat.labels_at_depth(1)) == 0.0

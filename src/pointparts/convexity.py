@@ -291,6 +291,22 @@ def _tree_from_merges(merge: MergeTree, n_pieces: int,
     return as_array[0], as_array[1], as_array[2]
 
 
+def _limit_depth(parent: np.ndarray, depth: np.ndarray, cluster: np.ndarray,
+                 max_depth: int) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Drop the inner nodes at depth >= max_depth (> 0); their leaves hang from the level above."""
+    is_leaf = ~np.isin(np.arange(len(parent)), parent)
+    keep = (depth < max_depth) | is_leaf
+    new_index = np.cumsum(keep) - 1
+    new_parent, new_depth = [], []
+    for node in np.flatnonzero(keep):
+        up = parent[node]
+        while up >= 0 and not (keep[up] and depth[up] < max_depth):
+            up = parent[up]
+        new_parent.append(-1 if up < 0 else int(new_index[up]))
+        new_depth.append(0 if up < 0 else new_depth[int(new_index[up])] + 1)
+    return np.array(new_parent, dtype=np.int64), np.array(new_depth, dtype=np.int64), cluster[keep]
+
+
 def _members(cluster: int, merges: np.ndarray, n_pieces: int) -> list[int]:
     """Pieces under a cluster of the merge tree."""
     stack, out = [cluster], []
@@ -308,6 +324,7 @@ def convexity_decomposition(
     normals: Any,
     *,
     n_parts: int | None = None,
+    max_depth: int | None = None,
     n_samples: int = 1000,
     resolution: int = 128,
     n_pieces: int = 24,
@@ -329,6 +346,9 @@ def convexity_decomposition(
         Outward unit normals.
     n_parts : int, optional
         Exact number of parts; by default the merge criterion decides.
+    max_depth : int, optional
+        Deepest level of the part tree (the binary merge tree is flattened below it: the parts
+        under a node at this depth become its children). None or 0: no limit.
     n_samples : int, default=1000
         Farthest-point samples whose visibility is computed.
     resolution : int, default=128
@@ -378,6 +398,7 @@ def convexity_decomposition(
     points = check_points(points, min_points=10)
     normals = check_normals(normals, len(points))
     n_parts = check_int(n_parts, name="n_parts", minimum=1, allow_none=True)
+    max_depth = check_int(max_depth, name="max_depth", minimum=0, allow_none=True)
     n_samples = check_int(n_samples, name="n_samples", minimum=10)
     n_pieces = check_int(n_pieces, name="n_pieces", minimum=1)
     boundary = check_option(boundary, ("mincut", "argmax"), name="boundary")
@@ -414,6 +435,8 @@ def convexity_decomposition(
                       PointpartsWarning, stacklevel=2)
         k = p
     parent, depth, cluster = _tree_from_merges(merge, p, k)
+    if max_depth is not None and max_depth > 0 and depth.max() > max_depth:
+        parent, depth, cluster = _limit_depth(parent, depth, cluster, max_depth)
     leaves = np.flatnonzero(~np.isin(np.arange(len(parent)), parent))
     piece_leaf = np.zeros(p, dtype=np.int64)
     for leaf in leaves:
@@ -458,7 +481,13 @@ def convexity_decomposition(
                   kappa=kappa, smooth=smooth, measure=measure, sigma=sigma, delta=delta, boundary=boundary,
                   n_auto=int(merge.n_auto), grid_ambiguity=float(grid.ambiguity))
     log.debug("convexity: %d samples, %d pieces, %d parts (automatic %d)", s, p, len(leaves), merge.n_auto)
-    return Decomposition(labels=relabel_sequential(point_node), tree=tree, membership=None,
+    # Membership in the children of the first split (crisp: the method has no fuzzy stage).
+    membership = None
+    first = tree.children(0)
+    if len(first):
+        level = tree.nodes_at_depth(1)
+        membership = (level[:, None] == first[None, :]).astype(np.float64)
+    return Decomposition(labels=relabel_sequential(point_node), tree=tree, membership=membership,
                          boundary_mask=band, base_indices=samples, patch=patch, normals=normals,
                          params=params)
 

@@ -231,7 +231,8 @@ def decompose(
                 from .convexity import convexity_decomposition
 
                 convex = convexity_decomposition(local, normals, n_parts=params["n_parts"],
-                                                 boundary=params["boundary"], random_state=random_state)
+                                                 max_depth=params["max_depth"], boundary=params["boundary"],
+                                                 random_state=random_state)
             if convex is not None:
                 return replace(convex, params={**params, **convex.params, "method": "convexity"})
             msg = ("method='convexity': the cloud does not enclose a volume (not closed, or normals "
