@@ -25,7 +25,7 @@ def _add_decompose_options(p: argparse.ArgumentParser, *, parts: bool = True) ->
         g.add_argument("--parts", type=int, default=None, metavar="K",
                        help="exact number of final parts (default: chosen automatically)")
     g.add_argument("--depth", type=int, default=None, metavar="D",
-                   help="maximum hierarchy depth (default: 4, unlimited with --parts)")
+                   help="maximum hierarchy depth (default: 8, unlimited with --parts)")
     g.add_argument("--mode", choices=("kway", "binary"), default="kway",
                    help="k-way splits with automatic k, or the paper's binary splits (default: kway)")
     g.add_argument("--graph", choices=("delaunay", "knn"), default="delaunay",

@@ -107,7 +107,7 @@ def decompose(
     n_parts : int, optional
         Exact number of final parts; by default chosen automatically.
     max_depth : int, optional
-        Deepest hierarchy level; default 4 with automatic parts, unlimited with ``n_parts``.
+        Deepest hierarchy level; default 8 with automatic parts, unlimited with ``n_parts``.
     mode : {"kway", "binary"}, default="kway"
         k-way splits with k chosen from G(k) at every split, or the paper's binary splits.
     graph : {"delaunay", "knn"}, default="delaunay"

@@ -27,7 +27,8 @@ class SplitOptions:
     n_parts : int or None
         Exact number of final parts; None chooses it with the stopping rules.
     max_depth : int or None
-        Deepest level; None means 4 with automatic parts and no limit with ``n_parts``.
+        Deepest level; None means 8 with automatic parts (chosen on psb-dev; ALGORITHM suggests
+        4) and no limit with ``n_parts``.
     mode : {"kway", "binary"}
         k-way splits with automatic k (G(k)), or the paper's binary splits.
     max_k : int
@@ -312,7 +313,7 @@ def build_hierarchy(distances: np.ndarray, graph: csr_array, angular: csr_array,
     if opts.max_depth is not None:
         max_depth: float = opts.max_depth
     else:
-        max_depth = 4 if automatic else np.inf
+        max_depth = 8 if automatic else np.inf
     target = opts.max_parts if automatic else opts.n_parts
     b = _Builder(distances, graph, angular, concave, mean_angular, normals, opts)
 
