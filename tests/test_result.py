@@ -219,13 +219,14 @@ def test_colors_shape_dtype_and_derivation(tree):
         assert len({tuple(colors[k]) for k in kids}) == len(kids)
         if tree.depth[node] == 0:
             continue
-        # Below the first level, the first child keeps its parent's colour exactly, and later
-        # children take hues near the parent's, closer the deeper they are.
+        # Below the first level, the largest child (the first on ties) keeps its parent's colour
+        # exactly, and the others take hues near the parent's, closer the deeper they are.
+        kids = kids[np.argsort(-tree.size[kids], kind="stable")]
         for rank, kid in enumerate(kids):
             if rank == 0:
                 np.testing.assert_array_equal(colors[kid], colors[node])
             else:
-                spread = 0.5 ** (tree.depth[kid] - 1) * 0.35 * ((rank + 1) // 2)
+                spread = 0.7 ** (tree.depth[kid] - 1) * 0.35 * ((rank + 1) // 2)
                 assert circular(hue(colors[kid]), hue(colors[node])) <= spread + 0.01
 
 

@@ -12,6 +12,7 @@ from .errors import InvalidInputError
 
 __all__ = ["PartTree", "Decomposition", "relabel_sequential"]
 
+_HUE_DECAY = 0.7  # how much closer to its parent's hue a child's is at every level
 TREE_FORMAT = "pointparts-tree"
 TREE_VERSION = 1
 
@@ -151,7 +152,7 @@ class PartTree:
     def colors(self) -> np.ndarray:
         """An RGB colour per node that stays stable from level to level.
 
-        The first child of a node keeps its parent's hue; later children take hues spread
+        The largest child of a node keeps its parent's colour; the others take hues spread
         around it, less far the deeper they are, so a part's colour derives from its parent's.
 
         Returns
@@ -164,16 +165,17 @@ class PartTree:
         golden = 0.618033988749895
         for node in range(self.n_nodes):
             kids = self.children(node)
+            kids = kids[np.argsort(-self.size[kids], kind="stable")]  # the largest child first
             for rank, kid in enumerate(kids):
                 if self.depth[kid] == 1:
                     hue[kid] = (0.08 + rank * golden) % 1.0
                     sat[kid], val[kid] = 0.75, 0.9
                 else:
-                    spread = 0.5 ** (self.depth[kid] - 1)
+                    spread = _HUE_DECAY ** (self.depth[kid] - 1)
                     offset = 0.0 if rank == 0 else spread * ((rank + 1) // 2) * (-1) ** rank * 0.35
                     hue[kid] = (hue[node] + offset) % 1.0
-                    sat[kid] = min(1.0, sat[node] + 0.05 * (rank % 2))
-                    val[kid] = max(0.45, val[node] - 0.12 * (rank > 0) * (1 + rank % 3) / 2)
+                    sat[kid] = sat[node] if rank == 0 else max(0.45, sat[node] - 0.2 * (rank % 2))
+                    val[kid] = val[node] if rank == 0 else max(0.5, val[node] - 0.15 * (1 + rank % 3) / 2)
         rgb = [colorsys.hsv_to_rgb(h, s, v) for h, s, v in zip(hue, sat, val, strict=True)]
         return np.round(np.array(rgb) * 255).astype(np.uint8)
 
