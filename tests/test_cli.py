@@ -39,8 +39,9 @@ def test_decompose_writes_labels_in_input_order(cloud_xyz, tmp_path, capsys):
 def test_decompose_options_reach_the_method(cloud_xyz, tmp_path):
     path, shape = cloud_xyz
     labels = tmp_path / "labels.txt"
-    assert main(["-q", "decompose", str(path), "--labels", str(labels), "--parts", "2", "--mode", "binary",
-                 "--graph", "knn", "--neighbors", "12", "--base-size", "1000", "--seed", "3"]) == 0
+    assert main(["-q", "decompose", str(path), "--labels", str(labels), "--parts", "2", "--method", "fuzzy",
+                 "--mode", "binary", "--graph", "knn", "--neighbors", "12", "--base-size", "1000",
+                 "--seed", "3"]) == 0
     assert len(np.unique(np.loadtxt(labels))) == 2
 
 

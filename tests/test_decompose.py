@@ -11,10 +11,14 @@ from pointparts.evaluation import rand_index_error
 
 MAX_RI_ERROR = 0.05
 
-# Shapes the method does not yet recover within MAX_RI_ERROR (see the closing note of issue 2):
-# box-like parts joined to a thin slab, the quadruped's legs and the cross (one extra part on
-# the ball) with estimated normals.
-KNOWN_MISSES = {("table", True), ("table", False), ("quadruped", False), ("cross", False)}
+# Shapes a method does not yet recover within MAX_RI_ERROR (see the closing note of issue 2):
+# fuzzy: box-like parts joined to a thin slab, the quadruped's legs and the cross (one extra
+# part on the ball) with estimated normals; convexity: the table with its exact (facet) normals
+# and the quadruped with estimated normals.
+KNOWN_MISSES = {
+    "fuzzy": {("table", True), ("table", False), ("quadruped", False), ("cross", False)},
+    "convexity": {("table", True), ("quadruped", False)},
+}
 
 
 @pytest.fixture(scope="module")
@@ -23,20 +27,22 @@ def shapes():
             ("dumbbell", "snowman", "cross", "table", "quadruped", "ellipsoid")}
 
 
+@pytest.mark.parametrize("method", ["convexity", "fuzzy"])
 @pytest.mark.parametrize("given", [True, False], ids=["normals-given", "normals-estimated"])
 @pytest.mark.parametrize("name", ["dumbbell", "snowman", "cross", "table", "quadruped"])
-def test_parts_are_recovered(shapes, name, given, request):
-    if (name, given) in KNOWN_MISSES:
+def test_parts_are_recovered(shapes, name, given, method, request):
+    if (name, given) in KNOWN_MISSES[method]:
         request.applymarker(pytest.mark.xfail(strict=True, reason="not yet recovered, see issue 2 note"))
     shape = shapes[name]
-    result = decompose(shape.points, shape.normals if given else None)
+    result = decompose(shape.points, shape.normals if given else None, method=method)
     assert rand_index_error(result.labels, shape.labels) <= MAX_RI_ERROR
 
 
+@pytest.mark.parametrize("method", ["convexity", "fuzzy"])
 @pytest.mark.parametrize("given", [True, False], ids=["normals-given", "normals-estimated"])
-def test_convex_ellipsoid_stays_whole(shapes, given):
+def test_convex_ellipsoid_stays_whole(shapes, given, method):
     shape = shapes["ellipsoid"]
-    result = decompose(shape.points, shape.normals if given else None)
+    result = decompose(shape.points, shape.normals if given else None, method=method)
     assert result.n_parts == 1
     assert result.max_depth == 0
     assert result.membership is None
@@ -47,9 +53,14 @@ def small():
     return datasets.snowman(2500, random_state=5)
 
 
+@pytest.fixture(scope="module", params=["convexity", "fuzzy"])
+def method(request):
+    return request.param
+
+
 @pytest.fixture(scope="module")
-def small_result(small):
-    return decompose(small.points, small.normals)
+def small_result(small, method):
+    return decompose(small.points, small.normals, method=method)
 
 
 def test_result_is_consistent(small, small_result):
@@ -71,61 +82,62 @@ def test_result_is_consistent(small, small_result):
     assert r.level_labels().shape == (r.max_depth + 1, n)
 
 
-def test_same_seed_same_labels(small, small_result):
-    again = decompose(small.points, small.normals, random_state=0)
+def test_same_seed_same_labels(small, small_result, method):
+    again = decompose(small.points, small.normals, random_state=0, method=method)
     assert np.array_equal(again.labels, small_result.labels)
 
 
-def test_invariant_to_point_order(small, small_result):
+def test_invariant_to_point_order(small, small_result, method):
     perm = np.random.default_rng(11).permutation(len(small.points))
-    result = decompose(small.points[perm], small.normals[perm])
+    result = decompose(small.points[perm], small.normals[perm], method=method)
     assert rand_index_error(result.labels, small_result.labels[perm]) == 0.0
 
 
-def test_invariant_to_rigid_motion_and_scale(small, small_result):
+def test_invariant_to_rigid_motion_and_scale(small, small_result, method):
     rng = np.random.default_rng(12)
     q, _ = np.linalg.qr(rng.normal(size=(3, 3)))
     q *= np.sign(np.linalg.det(q))
     moved = 7.5 * small.points @ q.T + np.array([100.0, -3.0, 42.0])
-    result = decompose(moved, small.normals @ q.T)
+    result = decompose(moved, small.normals @ q.T, method=method)
     assert rand_index_error(result.labels, small_result.labels) < 1e-3
 
 
-def test_float32_input(small, small_result):
-    result = decompose(small.points.astype(np.float32), small.normals.astype(np.float32))
+def test_float32_input(small, small_result, method):
+    result = decompose(small.points.astype(np.float32), small.normals.astype(np.float32),
+                       method=method)
     assert rand_index_error(result.labels, small_result.labels) < 1e-2
 
 
-def test_n_parts_gives_exactly_that_many(small):
+def test_n_parts_gives_exactly_that_many(small, method):
     for k in (2, 4):
-        result = decompose(small.points, small.normals, n_parts=k)
+        result = decompose(small.points, small.normals, n_parts=k, method=method)
         assert result.n_parts == k
 
 
 def test_binary_mode_splits_in_two(small):
-    result = decompose(small.points, small.normals, mode="binary", n_parts=3)
+    result = decompose(small.points, small.normals, mode="binary", n_parts=3, method="fuzzy")
     assert result.n_parts == 3
     assert all(len(result.tree.children(i)) in (0, 2) for i in range(result.tree.n_nodes))
 
 
-def test_max_depth_bounds_levels(small):
-    result = decompose(small.points, small.normals, n_parts=6, max_depth=1)
+def test_max_depth_bounds_levels(small, method):
+    result = decompose(small.points, small.normals, n_parts=6, max_depth=1, method=method)
     assert result.max_depth <= 1
 
 
 @pytest.mark.parametrize("option", [{"graph": "knn"}, {"boundary": "argmax"}, {"priority": "paper"},
                                     {"medoid_power": 1.0, "average_refine": False}])
 def test_options_run_and_label_every_point(small, option):
-    result = decompose(small.points, small.normals, **option)
+    result = decompose(small.points, small.normals, method="fuzzy", **option)
     assert result.labels.shape == (len(small.points),)
     assert result.labels.min() == 0
 
 
-def test_disconnected_pieces_are_separate_parts():
+def test_disconnected_pieces_are_separate_parts(method):
     a = datasets.ellipsoid(1500, random_state=1, transform=False)
     pts = np.vstack([a.points, a.points + [10.0, 0, 0]])
     nrm = np.vstack([a.normals, a.normals])
-    result = decompose(pts, nrm)
+    result = decompose(pts, nrm, method=method)
     assert result.n_parts == 2
     assert np.array_equal(result.labels, np.repeat([0, 1], len(a.points)))
 
@@ -133,7 +145,7 @@ def test_disconnected_pieces_are_separate_parts():
 def test_unreachable_n_parts_warns():
     a = datasets.ellipsoid(60, random_state=1)
     with pytest.warns(PointpartsWarning, match="n_parts"):
-        decompose(a.points, a.normals, n_parts=50)
+        decompose(a.points, a.normals, n_parts=50, method="fuzzy")
 
 
 @pytest.mark.parametrize(("kwargs", "match"), [
@@ -155,8 +167,8 @@ def test_invalid_input(kwargs, match):
         decompose(args.pop("points"), args.pop("normals"), **args)
 
 
-def test_estimator(small, small_result):
-    est = PartDecomposer()
+def test_estimator(small, small_result, method):
+    est = PartDecomposer(method=method)
     with pytest.raises(NotFittedError, match="not fitted"):
         _ = est.labels_
     assert est.get_params()["n_parts"] is None

@@ -18,9 +18,9 @@ log = logging.getLogger("pointparts")
 def _add_decompose_options(p: argparse.ArgumentParser, *, parts: bool = True) -> None:
     """Options of the method, shared by ``decompose``, ``demo`` and ``benchmark`` (its own --parts)."""
     g = p.add_argument_group("method")
-    g.add_argument("--method", choices=("fuzzy", "convexity"), default="fuzzy",
+    g.add_argument("--method", choices=("fuzzy", "convexity"), default="convexity",
                    help="the paper's fuzzy clustering, or parts by weak convexity and concave creases "
-                        "(falls back to fuzzy on clouds that are not closed) (default: fuzzy)")
+                        "(falls back to fuzzy on clouds that are not closed) (default: convexity)")
     if parts:
         g.add_argument("--parts", type=int, default=None, metavar="K",
                        help="exact number of final parts (default: chosen automatically)")

@@ -89,7 +89,7 @@ def decompose(
     random_state: int | np.random.Generator | None = 0,
     n_jobs: int | None = -1,
     progress: bool = False,
-    method: str = "fuzzy",
+    method: str = "convexity",
 ) -> Decomposition:
     """Decompose a point-sampled object into a hierarchy of parts.
 
@@ -144,8 +144,10 @@ def decompose(
         Linux only, see ``geodesic_distances``). Results do not depend on it.
     progress : bool, default=False
         Show progress of the stages on stderr.
-    method : {"fuzzy", "convexity"}, default="fuzzy"
-        The paper's hierarchical fuzzy clustering, or parts by weak convexity (lines of sight
+    method : {"convexity", "fuzzy"}, default="convexity"
+        Parts by weak convexity (the default since it scores better on the Princeton
+        benchmark, see docs/CONVEXITY.md), or the paper's hierarchical fuzzy clustering. The
+        convexity method finds parts by weak convexity (lines of sight
         through the inside, joined with the concave-crease cue; see
         :func:`pointparts.convexity.convexity_decomposition`), which uses only ``n_parts``,
         ``boundary`` and ``random_state`` of the options above. A cloud that does not enclose
@@ -315,7 +317,7 @@ class PartDecomposer:
                  eta_convex: float = 0.1, eta_concave: float = 1.0, boundary: str = "mincut",
                  concavity: str = "either", priority: str = "sized", medoid_power: float = 2.0,
                  average_refine: bool = True, max_parts: int = 20, random_state: int | None = 0,
-                 n_jobs: int | None = -1, method: str = "fuzzy") -> None:
+                 n_jobs: int | None = -1, method: str = "convexity") -> None:
         self.n_parts = n_parts
         self.max_depth = max_depth
         self.mode = mode
