@@ -108,7 +108,7 @@ def run_stages(points: np.ndarray, normals: np.ndarray | None) -> dict[str, floa
     with clock("edge distances"):
         edges = edge_distances(graph, bp, bn)
     with clock("shortest paths"):
-        dist = geodesic_distances(edges.weights)
+        dist = geodesic_distances(edges.weights, n_jobs=-1)
     with clock("hierarchy"):
         hier = build_hierarchy(dist, symmetrize(graph), symmetrize(edges.angular), symmetrize(edges.concave),
                                bn, mean_angular=edges.mean_angular, options=SplitOptions())
@@ -130,7 +130,7 @@ def run_end_to_end(points: np.ndarray, normals: np.ndarray | None) -> dict[str, 
     from pointparts.decompose import decompose
 
     start = time.perf_counter()
-    result = decompose(points, normals)
+    result = decompose(points, normals, method="fuzzy")
     return {"decompose": time.perf_counter() - start, "n_parts": result.n_parts}
 
 
