@@ -169,15 +169,17 @@ class _Builder:
     def splittable(self, node: int, max_depth: float) -> bool:
         return self.depth[node] < max_depth and len(self.members[node]) >= self.opts.min_split_size
 
-    def too_simple(self, members: np.ndarray) -> bool:
-        """Stopping rules (ii) and (iii): no concave crease, or small compared with the object."""
+    def too_simple(self, members: np.ndarray, block: np.ndarray) -> bool:
+        """Stopping rules (ii) and (iii): no concave crease, or small compared with the object.
+
+        ``block`` is the distance matrix among ``members``.
+        """
         inside = np.zeros(len(self.A), dtype=bool)
         inside[members] = True
         edges = inside[self.ei] & inside[self.ej]
         n_crease = int(np.count_nonzero(self.crease[edges]))
         if n_crease < max(self.opts.min_crease_edges, self.opts.crease_fraction * np.count_nonzero(edges)):
             return True
-        block = self.A[np.ix_(members, members)]
         return float(block.mean(dtype=np.float64)) < self.opts.tau_avg * self.mean_dist
 
     def merge_uncreased(self, members: np.ndarray, labels: np.ndarray) -> np.ndarray:
@@ -217,9 +219,9 @@ class _Builder:
         """Split ``node``; return its children (empty when it stays whole)."""
         opts = self.opts
         members = self.members[node]
-        if automatic and self.too_simple(members):
-            return []
         block = self.A[np.ix_(members, members)]
+        if automatic and self.too_simple(members, block):
+            return []
         reps, _ = choose_representatives(block, mode=opts.mode, max_k=opts.max_k, limit=limit)
         if automatic and float(block[np.ix_(reps, reps)].max()) < opts.tau_rep * self.max_dist:
             return []
