@@ -118,12 +118,11 @@ def refine_boundaries(graph: csr_array, angular: csr_array, membership: np.ndarr
         flow.add_nodes(len(members))
         flow.add_edges(index[ei].astype(np.int32), index[ej].astype(np.int32), cap, cap)
         hard = float(cap.sum()) + 1.0
-        for v in np.flatnonzero(side_a):
-            flow.add_tedge(int(index[v]), hard, 0.0)
-        for v in np.flatnonzero(side_b):
-            flow.add_tedge(int(index[v]), 0.0, hard)
+        source, sink = index[side_a], index[side_b]
+        flow.add_grid_tedges(source, np.full(len(source), hard), np.zeros(len(source)))
+        flow.add_grid_tedges(sink, np.zeros(len(sink)), np.full(len(sink), hard))
         flow.maxflow()
         band_nodes = np.flatnonzero(in_band)
-        sink_side = np.array([flow.get_segment(int(index[v])) for v in band_nodes], dtype=bool)
+        sink_side = flow.get_grid_segments(index[band_nodes])
         labels[band_nodes] = np.where(sink_side, b, a)
     return labels, fuzzy
