@@ -50,6 +50,20 @@ def test_merge_stops_at_weak_convexity():
     np.testing.assert_allclose(tree.convexity[-1], 0.5)
 
 
+def test_merge_stops_between_thin_and_thick_pieces():
+    """Everything sees everything and nothing is creased, but pieces {0,1} are three times thicker."""
+    vis = np.ones((8, 8), bool)
+    radius = np.repeat([3.0, 3.0, 1.0, 1.0], 2)
+    pieces = np.repeat([0, 1, 2, 3], 2)
+    tree = merge_pieces(pieces, vis, _chain(8), csr_array((8, 8)), radius=radius, thickness=2.0)
+    assert tree.n_auto == 2
+    assert sorted(tree.merges[-1].tolist()) == [4, 5]
+    assert merge_pieces(pieces, vis, _chain(8), csr_array((8, 8)), radius=radius, thickness=3.5).n_auto == 1
+    assert merge_pieces(pieces, vis, _chain(8), csr_array((8, 8))).n_auto == 1
+    with pytest.raises(InvalidInputError, match="thickness needs a radius"):
+        merge_pieces(pieces, vis, _chain(8), csr_array((8, 8)), thickness=2.0)
+
+
 @pytest.mark.parametrize("name", ["dumbbell", "snowman", "cross", "ellipsoid"])
 def test_recovers_parts_of_synthetic_shapes(name):
     shape = datasets.make_shape(name, n_points=4000, random_state=0)

@@ -35,6 +35,21 @@ def _box_surface(lo: np.ndarray, hi: np.ndarray, spacing: float) -> tuple[np.nda
     return np.concatenate(pts), np.concatenate(nrm)
 
 
+def _closed_cylinder(radius: float, length: float, spacing: float) -> tuple[np.ndarray, np.ndarray]:
+    """Samples on a cylinder along z with its two caps, with outward normals."""
+    t = np.linspace(0.0, 2 * np.pi, int(2 * np.pi * radius / spacing), endpoint=False)
+    tt, zz = np.meshgrid(t, np.arange(-length / 2, length / 2 + 1e-9, spacing))
+    side = np.column_stack([radius * np.cos(tt.ravel()), radius * np.sin(tt.ravel()), zz.ravel()])
+    pts, nrm = [side], [side * [1, 1, 0] / radius]
+    g = np.arange(-radius, radius, spacing)
+    xx, yy = np.meshgrid(g, g)
+    disc = xx**2 + yy**2 < radius**2
+    for z in (-length / 2, length / 2):
+        pts.append(np.column_stack([xx[disc], yy[disc], np.full(disc.sum(), z)]))
+        nrm.append(np.tile([0.0, 0.0, np.sign(z)], (int(disc.sum()), 1)))
+    return np.concatenate(pts), np.concatenate(nrm)
+
+
 def test_point_areas_sum_to_sphere_area():
     pts = _fibonacci_sphere(3000)
     np.testing.assert_allclose(point_areas(pts).sum(), 4 * np.pi, rtol=0.08)
@@ -92,6 +107,27 @@ def test_thin_wall_survives(ratio):
     assert grid.contains(line).all()
     # Away from the plate the space is free.
     assert not grid.contains(line + [0, 0, 0.2]).any()
+
+
+@pytest.mark.parametrize("radius", [0.05, 0.1, 0.2, 0.4])
+def test_inner_radius_of_a_tube_is_its_radius(radius):
+    """Along the middle of a tube the inner radius is the tube's radius, to within two cells."""
+    pts, nrm = _closed_cylinder(radius, 2.0, 0.01)
+    grid = occupancy_grid(pts, nrm, resolution=128)
+    middle = np.abs(pts[:, 2]) < 0.5
+    r = grid.inner_radius(pts[middle], nrm[middle])
+    assert np.abs(r - radius).max() <= 2.0 * grid.cell
+    assert abs(np.median(r) - radius) <= 1.5 * grid.cell
+
+
+def test_inner_radius_of_a_thin_plate_is_at_least_half_a_cell():
+    spacing = 0.02
+    lo = np.array([-0.5, -0.5, -0.05 * spacing])
+    pts, nrm = _box_surface(lo, -lo, spacing)
+    grid = occupancy_grid(pts, nrm, resolution=64)
+    face = (np.abs(pts[:, 0]) < 0.3) & (np.abs(pts[:, 1]) < 0.3)
+    r = grid.inner_radius(pts[face], nrm[face])
+    np.testing.assert_allclose(r, 0.5 * grid.cell, atol=1.0 * grid.cell)
 
 
 def test_thick_box_interior_is_inside_not_shell():

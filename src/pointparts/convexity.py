@@ -10,9 +10,11 @@ clouds). The method:
    ``visible(i, j) · exp(-d(i, j) / σ)``, d the paper's geodesic-plus-angular distance, so
    that pieces are both convex and bounded by concave creases;
 4. greedy merging of adjacent pieces, best first by the convexity of their union, while the
-   union stays weakly convex (visible pairs ≥ τ) and no concave crease separates them (the
-   mean angular distance, with the paper's η, along their common boundary ≤ κ). The merges
-   continue to a single part, and the merge order, read backwards, is the part tree;
+   union stays weakly convex (visible pairs ≥ τ), no concave crease separates them (the
+   mean angular distance, with the paper's η, along their common boundary ≤ κ) and they are
+   about as thick (inner radius, :meth:`pointparts.inside.OccupancyGrid.inner_radius`,
+   within a factor of 2: a leg against a body, a neck against a head). The merges continue
+   to a single part, and the merge order, read backwards, is the part tree;
 5. every point takes the label of its geodesically nearest sample, and the boundaries between
    final parts are placed by a minimum cut in a band around them
    (:func:`pointparts.boundary.refine_boundaries`), cheap along concave edges.
@@ -38,6 +40,7 @@ from scipy.spatial import cKDTree
 from ._validation import check_float, check_int, check_normals, check_option, check_points, check_random_state
 from .boundary import refine_boundaries
 from .distance import edge_distances
+from .errors import InvalidInputError
 from .geodesic import geodesic_distances
 from .inside import occupancy_grid
 from .neighborhood import knn_graph, symmetrize
@@ -153,16 +156,18 @@ class MergeTree:
 
 def merge_pieces(pieces: np.ndarray, visibility: np.ndarray, graph: csr_array, crease: csr_array, *,
                  tau: float = 0.8, kappa: float = 0.1, smooth: float = 0.0,
-                 crease_weight: float = 0.5, measure: str = "union") -> MergeTree:
+                 crease_weight: float = 0.5, measure: str = "union", radius: np.ndarray | None = None,
+                 thickness: float | None = None) -> MergeTree:
     """Merge adjacent pieces best first while their union stays weakly convex and uncreased.
 
     The score of merging adjacent clusters a and b is
     ``conv(a ∪ b) - crease_weight · crease(a, b)``, ``conv`` the fraction of mutually visible
     sample pairs and ``crease`` the mean of the concave angular distance over the graph edges
     between them. Merges that keep ``conv ≥ tau`` and ``crease ≤ kappa``, or that cross no
-    crease at all (``crease < smooth``: the two sides of a thin wall, a cup's body), come
-    first; the number of clusters when none is left is :attr:`MergeTree.n_auto`. The remaining merges,
-    still best first (non-adjacent clusters last), complete the tree.
+    crease at all (``crease < smooth``: the two sides of a thin wall, a cup's body), and that
+    join clusters whose geometric-mean ``radius`` differ by at most the factor ``thickness``,
+    come first; the number of clusters when none is left is :attr:`MergeTree.n_auto`. The
+    remaining merges, still best first (non-adjacent clusters last), complete the tree.
 
     Parameters
     ----------
@@ -185,6 +190,11 @@ def merge_pieces(pieces: np.ndarray, visibility: np.ndarray, graph: csr_array, c
     measure : {"union", "cross"}, default="union"
         ``conv`` is the fraction of visible pairs in a ∪ b, or only of the pairs between a and
         b (which a small part cannot pass by being small).
+    radius : (s,) float64, optional
+        Local thickness of every sample (inner radius), needed by ``thickness``.
+    thickness : float, optional
+        Largest ratio (≥ 1) of the clusters' geometric-mean radii a merge may join; None
+        ignores thickness.
 
     Returns
     -------
@@ -202,12 +212,20 @@ def merge_pieces(pieces: np.ndarray, visibility: np.ndarray, graph: csr_array, c
     tau = check_float(tau, name="tau", low=0.0, high=1.0)
     measure = check_option(measure, ("union", "cross"), name="measure")
     kappa = check_float(kappa, name="kappa", low=0.0)
+    if thickness is not None:
+        thickness = check_float(thickness, name="thickness", low=1.0)
+        if radius is None or np.shape(radius) != np.shape(pieces):
+            msg = f"thickness needs a radius per sample, shape {np.shape(pieces)}, got {np.shape(radius)}"
+            raise InvalidInputError(msg)
     p = int(pieces.max()) + 1
     onehot = np.zeros((len(pieces), p))
     onehot[np.arange(len(pieces)), pieces] = 1.0
     total = 2 * p - 1
     size = np.zeros(total)
     size[:p] = onehot.sum(axis=0)
+    log_radius = np.zeros(total)
+    if thickness is not None:
+        log_radius[:p] = np.log(np.maximum(radius, 1e-12)) @ onehot
     vis = np.zeros((total, total))
     vis[:p, :p] = onehot.T @ visibility.astype(np.float64) @ onehot
     coo = csr_array(graph).tocoo()
@@ -242,6 +260,9 @@ def merge_pieces(pieces: np.ndarray, visibility: np.ndarray, graph: csr_array, c
         score = union - crease_weight * np.where(adjacent, crease, 0.0)
         np.fill_diagonal(score, -np.inf)
         allowed = adjacent & (((union >= tau) & (crease <= kappa)) | (crease < smooth))
+        if thickness is not None:
+            mean_log = log_radius[ids] / size[ids]
+            allowed &= np.abs(mean_log[:, None] - mean_log[None, :]) <= np.log(thickness)
         np.fill_diagonal(allowed, False)
         if n_auto is None and not allowed.any():
             n_auto = len(ids)
@@ -258,6 +279,7 @@ def merge_pieces(pieces: np.ndarray, visibility: np.ndarray, graph: csr_array, c
         merges[t] = (i, j)
         creases[t] = crease[flat // len(ids), flat % len(ids)]
         size[new] = size[i] + size[j]
+        log_radius[new] = log_radius[i] + log_radius[j]
         vis[new, :] = vis[i, :] + vis[j, :]
         vis[:, new] = vis[:, i] + vis[:, j]
         vis[new, new] = vis[i, i] + vis[j, j] + 2.0 * vis[i, j]
@@ -328,10 +350,11 @@ def convexity_decomposition(
     n_samples: int = 1000,
     resolution: int = 128,
     n_pieces: int = 24,
-    tau: float = 0.8,
+    tau: float = 0.9,
     kappa: float = 0.2,
     smooth: float = 0.02,
     measure: str = "cross",
+    thickness: float | None = 2.0,
     sigma: float = 0.5,
     delta: float = 0.5,
     boundary: str = "mincut",
@@ -355,7 +378,7 @@ def convexity_decomposition(
         Cells along the longest side of the occupancy grid.
     n_pieces : int, default=24
         Pieces of the over-segmentation (at least ``n_parts``).
-    tau : float, default=0.8
+    tau : float, default=0.9
         Weak-convexity threshold of a merge.
     kappa : float, default=0.2
         Largest mean concave angular distance along a boundary a merge may cross.
@@ -364,6 +387,9 @@ def convexity_decomposition(
         even when their union is not weakly convex.
     measure : {"union", "cross"}, default="cross"
         Visibility measure of a merge, see :func:`merge_pieces`.
+    thickness : float or None, default=2.0
+        Largest ratio of inner radii between two parts a merge may join; None ignores
+        thickness (the method before it was added).
     sigma : float, default=0.5
         Width of the distance kernel of the over-segmentation.
     delta : float, default=0.5
@@ -423,8 +449,9 @@ def convexity_decomposition(
     n_pieces = min(max(n_pieces, (n_parts or 0) + 4), s)
     pieces = over_segment(vis, dist, graph, n_pieces=n_pieces, sigma=sigma, random_state=rng)
     p = int(pieces.max()) + 1
+    radius = None if thickness is None else grid.inner_radius(sp, sn)
     merge = merge_pieces(pieces, vis, graph, crease, tau=tau, kappa=kappa, smooth=smooth,
-                         measure=measure)
+                         measure=measure, radius=radius, thickness=thickness)
     k = merge.n_auto if n_parts is None else n_parts
     if k > p:
         import warnings
@@ -478,8 +505,8 @@ def convexity_decomposition(
     tree = PartTree(parent=parent, depth=depth, size=size, representative=representative, weight=weight,
                     point_node=point_node)
     params = dict(n_parts=n_parts, n_samples=n_samples, resolution=resolution, n_pieces=n_pieces, tau=tau,
-                  kappa=kappa, smooth=smooth, measure=measure, sigma=sigma, delta=delta, boundary=boundary,
-                  n_auto=int(merge.n_auto), grid_ambiguity=float(grid.ambiguity))
+                  kappa=kappa, smooth=smooth, measure=measure, thickness=thickness, sigma=sigma, delta=delta,
+                  boundary=boundary, n_auto=int(merge.n_auto), grid_ambiguity=float(grid.ambiguity))
     log.debug("convexity: %d samples, %d pieces, %d parts (automatic %d)", s, p, len(leaves), merge.n_auto)
     # Membership in the children of the first split (crisp: the method has no fuzzy stage).
     membership = None

@@ -171,6 +171,36 @@ class OccupancyGrid:
         idx = np.rint((np.asarray(positions, dtype=np.float64) - self.origin) / self.cell).astype(np.int64)
         return np.clip(idx, 0, np.array(self.occupied.shape) - 1)
 
+    def inner_radius(self, points: np.ndarray, normals: np.ndarray, *, step: float = 0.5) -> np.ndarray:
+        """Local thickness: radius of the largest inner ball met along each inward normal.
+
+        The walk starts at each point (m, 3) and follows ``-normals`` (m, 3) through occupied
+        cells, ``step`` cells at a time, until it reaches a free cell. The largest clearance
+        seen, less the clearance at the start (the shell's reach outside the surface), is the
+        radius, in the points' units and at least half a cell: half the shape diameter of
+        Shapira et al. (2008) on a tube or a slab, read off the clearance field.
+
+        Returns
+        -------
+        (m,) float64
+        """
+        clearance = self.clearance
+        hi = np.array(clearance.shape) - 1
+        start = (np.asarray(points, dtype=np.float64) - self.origin) / self.cell
+        direction = -np.asarray(normals, dtype=np.float64)
+        idx = np.clip(np.rint(start).astype(np.int64), 0, hi)
+        at_start = clearance[idx[:, 0], idx[:, 1], idx[:, 2]].astype(np.float64)
+        best = at_start.copy()
+        active = np.flatnonzero(at_start > 0)
+        for k in range(1, int(np.ceil(float(hi.max()) * 1.8 / step)) + 1):
+            if not active.size:
+                break
+            idx = np.clip(np.rint(start[active] + (k * step) * direction[active]).astype(np.int64), 0, hi)
+            c = clearance[idx[:, 0], idx[:, 1], idx[:, 2]]
+            best[active] = np.maximum(best[active], c)
+            active = active[c > 0]
+        return np.maximum(best - at_start, 0.5) * self.cell
+
     def contains(self, positions: np.ndarray) -> np.ndarray:
         """(m,) bool: whether every position (m, 3) falls in an occupied cell (False off the grid)."""
         raw = np.rint((np.asarray(positions, dtype=np.float64) - self.origin) / self.cell)
