@@ -45,6 +45,26 @@ def test_decompose_options_reach_the_method(cloud_xyz, tmp_path):
     assert len(np.unique(np.loadtxt(labels))) == 2
 
 
+def test_set_reaches_decompose_and_the_convexity_method(cloud_xyz, tmp_path, capsys):
+    from pointparts.decompose import decompose
+
+    path, shape = cloud_xyz
+    labels = tmp_path / "labels.txt"
+    assert main(["-q", "decompose", str(path), "--labels", str(labels), "--set", "convexity.n_samples=300",
+                 "--set", "convexity.thickness=none", "--set", "max_parts=5"]) == 0
+    expected = decompose(shape.points, shape.normals, max_parts=5,
+                         convexity_options={"n_samples": 300, "thickness": None})
+    assert np.array_equal(np.loadtxt(labels, dtype=np.int64), expected.labels)
+    for bad, message in ((["--set", "foo=1"], "unknown option 'foo'"),
+                         (["--set", "fuzzy.tau=1"], "is not NAME or convexity.NAME"),
+                         (["--set", "convexity.taus=1"], "unknown option 'taus'")):
+        out = tmp_path / "bad.ply"
+        assert main(["-q", "decompose", str(path), "-o", str(out), *bad]) == 1
+        err = capsys.readouterr().err
+        assert message in err and len(err.strip().splitlines()) == 1
+        assert not out.exists()
+
+
 def test_missing_input_fails_cleanly(tmp_path, capsys):
     labels = tmp_path / "labels.txt"
     assert main(["decompose", str(tmp_path / "nope.ply"), "--labels", str(labels)]) == 1

@@ -123,6 +123,23 @@ def test_decompose_dispatch_and_estimator(dumbbell):
     assert rand_index_error(without.labels, dumbbell.labels) < 0.1
 
 
+def test_convexity_options_reach_the_method(dumbbell):
+    options = {"thickness": None, "tau": 0.8, "n_samples": 400}
+    result = decompose(dumbbell.points, dumbbell.normals, convexity_options=options)
+    assert (result.params["thickness"], result.params["tau"], result.params["n_samples"]) == (None, 0.8, 400)
+    direct = convexity_decomposition(dumbbell.points, dumbbell.normals, **options)
+    assert np.array_equal(result.labels, direct.labels)
+    estimator = PartDecomposer(convexity_options={"n_samples": 400})
+    assert estimator.get_params()["convexity_options"] == {"n_samples": 400}
+    assert estimator.fit(dumbbell.points, dumbbell.normals).result_.params["n_samples"] == 400
+    with pytest.raises(InvalidInputError, match="unknown option 'taus'"):
+        decompose(dumbbell.points, dumbbell.normals, convexity_options={"taus": 0.8})
+    with pytest.raises(InvalidInputError, match="unknown option 'n_parts'"):
+        decompose(dumbbell.points, dumbbell.normals, convexity_options={"n_parts": 2})
+    with pytest.raises(InvalidInputError, match="must be a dict"):
+        decompose(dumbbell.points, dumbbell.normals, convexity_options=[("tau", 0.8)])
+
+
 def test_errors(dumbbell):
     with pytest.raises(InvalidInputError, match="method"):
         decompose(dumbbell.points, dumbbell.normals, method="convex")

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import argparse
+import inspect
 import logging
 import sys
 import time
@@ -50,10 +51,19 @@ def _add_decompose_options(p: argparse.ArgumentParser, *, parts: bool = True) ->
     g.add_argument("--smooth-normals", action="store_true",
                    help="replace given normals by PCA normals signed like them (smooths facet noise)")
     g.add_argument("--seed", type=int, default=0, help="random seed (default: 0)")
+    g.add_argument("--set", action="append", default=[], metavar="NAME=VALUE", dest="options",
+                   help="any other keyword of pointparts.decompose.decompose, e.g. --set priority=paper, "
+                        "or convexity.NAME=VALUE for the convexity method's own parameters, e.g. "
+                        "--set convexity.thickness=none (repeatable)")
+
+
+# Options only the fuzzy method reads; a convexity run leaves them out of its parameters.
+_FUZZY_ONLY = ("mode", "graph", "n_neighbors", "base_size", "delta", "eta_convex", "eta_concave", "concavity",
+               "priority")
 
 
 def _method_kwargs(args: argparse.Namespace) -> dict:
-    return dict(
+    kwargs = dict(
         n_parts=args.parts,
         max_depth=args.depth,
         mode=args.mode,
@@ -70,6 +80,11 @@ def _method_kwargs(args: argparse.Namespace) -> dict:
         random_state=args.seed,
         method=args.method,
     )
+    if args.method == "convexity":
+        for name in _FUZZY_ONLY:
+            del kwargs[name]
+    kwargs.update(_parse_options(args.options))
+    return kwargs
 
 
 def build_parser() -> argparse.ArgumentParser:
@@ -157,9 +172,6 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--report", type=Path, default=None, metavar="DIR",
                    help="write DIR/models.csv (per model) and DIR/report.md")
     p.add_argument("--overwrite", action="store_true", help="replace existing report files")
-    p.add_argument("--set", action="append", default=[], metavar="NAME=VALUE", dest="options",
-                   help="any other keyword of pointparts.decompose.decompose, e.g. --set priority=paper "
-                        "(repeatable)")
     _add_decompose_options(p, parts=False)
     p.set_defaults(func=_run_benchmark)
     return parser
@@ -336,6 +348,10 @@ def _run_demo(args: argparse.Namespace) -> int:
 
 def _parse_options(items: Sequence[str]) -> dict:
     """``NAME=VALUE`` strings to keyword arguments (ints, floats, true/false/none, else text)."""
+    from .decompose import decompose
+
+    known = set(inspect.signature(decompose).parameters) - {"points", "normals", "progress",
+                                                             "convexity_options"}
     out: dict = {}
     for item in items:
         name, sep, text = item.partition("=")
@@ -353,7 +369,18 @@ def _parse_options(items: Sequence[str]) -> dict:
                     break
                 except ValueError:
                     continue
-        out[name.strip().replace("-", "_")] = value
+        name = name.strip().replace("-", "_")
+        group, dot, key = name.partition(".")
+        if dot and group == "convexity" and key:
+            out.setdefault("convexity_options", {})[key] = value
+        elif dot:
+            msg = f"--set: {name!r} is not NAME or convexity.NAME"
+            raise InvalidInputError(msg)
+        elif name not in known:
+            msg = f"--set: unknown option {name!r}; known: {', '.join(sorted(known))}"
+            raise InvalidInputError(msg)
+        else:
+            out[name] = value
     return out
 
 
@@ -365,7 +392,6 @@ def _run_benchmark(args: argparse.Namespace) -> int:
     options = _method_kwargs(args)
     options.pop("n_parts")
     seed = options.pop("random_state")
-    options.update(_parse_options(args.options))
     if args.report is not None and not args.overwrite:
         for name in ("models.csv", "report.md"):
             if (args.report / name).exists():

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import inspect
 import logging
 import time
 import warnings
@@ -90,6 +91,7 @@ def decompose(
     n_jobs: int | None = -1,
     progress: bool = False,
     method: str = "convexity",
+    convexity_options: dict[str, Any] | None = None,
 ) -> Decomposition:
     """Decompose a point-sampled object into a hierarchy of parts.
 
@@ -150,8 +152,13 @@ def decompose(
         convexity method finds parts by weak convexity (lines of sight
         through the inside, joined with the concave-crease cue; see
         :func:`pointparts.convexity.convexity_decomposition`), which uses only ``n_parts``,
-        ``boundary`` and ``random_state`` of the options above. A cloud that does not enclose
-        a volume falls back to "fuzzy" with a warning.
+        ``max_depth``, ``boundary``, ``smooth_normals`` and ``random_state`` of the options
+        above. A cloud that does not enclose a volume falls back to "fuzzy" with a warning.
+    convexity_options : dict, optional
+        Further keywords of :func:`pointparts.convexity.convexity_decomposition` (``tau``,
+        ``kappa``, ``smooth``, ``thickness``, ``measure``, ``n_samples``, ``resolution``,
+        ``n_pieces``, ``sigma``, ``delta``), e.g. ``{"thickness": None, "tau": 0.8}`` for the
+        method without its thickness cue.
 
     Returns
     -------
@@ -211,6 +218,7 @@ def decompose(
         normals_given=normals is not None,
         smooth_normals=bool(smooth_normals),
         method=check_option(method, ("fuzzy", "convexity"), name="method"),
+        convexity_options=_check_convexity_options(convexity_options),
     )
     check_random_state(random_state)
     if check_int(n_jobs, name="n_jobs", allow_none=True) == 0:
@@ -234,7 +242,7 @@ def decompose(
 
                 convex = convexity_decomposition(local, normals, n_parts=params["n_parts"],
                                                  max_depth=params["max_depth"], boundary=params["boundary"],
-                                                 random_state=random_state)
+                                                 random_state=random_state, **params["convexity_options"])
             if convex is not None:
                 return replace(convex, params={**params, **convex.params, "method": "convexity"})
             msg = ("method='convexity': the cloud does not enclose a volume (not closed, or normals "
@@ -294,6 +302,26 @@ def _node_sizes(parent: np.ndarray, point_node: np.ndarray) -> np.ndarray:
     return size
 
 
+def _check_convexity_options(options: dict[str, Any] | None) -> dict[str, Any]:
+    """Keywords for convexity_decomposition, minus those decompose passes itself."""
+    from .convexity import convexity_decomposition
+
+    if options is None:
+        return {}
+    if not isinstance(options, dict):
+        msg = f"convexity_options must be a dict, got {type(options).__name__}"
+        raise InvalidInputError(msg)
+    known = set(inspect.signature(convexity_decomposition).parameters) - _CONVEXITY_OWN
+    unknown = sorted(set(options) - known)
+    if unknown:
+        msg = f"convexity_options: unknown option {unknown[0]!r}; known: {', '.join(sorted(known))}"
+        raise InvalidInputError(msg)
+    return dict(options)
+
+
+_CONVEXITY_OWN = {"points", "normals", "n_parts", "max_depth", "boundary", "random_state"}
+
+
 class PartDecomposer:
     """Estimator interface to :func:`decompose` (the same parameters, stored unchanged).
 
@@ -317,7 +345,8 @@ class PartDecomposer:
                  eta_convex: float = 0.1, eta_concave: float = 1.0, boundary: str = "mincut",
                  concavity: str = "either", priority: str = "sized", medoid_power: float = 2.0,
                  average_refine: bool = True, max_parts: int = 20, random_state: int | None = 0,
-                 n_jobs: int | None = -1, method: str = "convexity") -> None:
+                 n_jobs: int | None = -1, method: str = "convexity",
+                 convexity_options: dict[str, Any] | None = None) -> None:
         self.n_parts = n_parts
         self.max_depth = max_depth
         self.mode = mode
@@ -336,13 +365,12 @@ class PartDecomposer:
         self.random_state = random_state
         self.n_jobs = n_jobs
         self.method = method
+        self.convexity_options = convexity_options
 
     def get_params(self) -> dict[str, Any]:
         """The constructor's parameters."""
-        return {name: getattr(self, name) for name in (
-            "n_parts", "max_depth", "mode", "graph", "n_neighbors", "base_size", "delta", "eta_convex",
-            "eta_concave", "boundary", "concavity", "priority", "medoid_power", "average_refine", "max_parts",
-            "random_state", "n_jobs", "method")}
+        names = [name for name in inspect.signature(type(self).__init__).parameters if name != "self"]
+        return {name: getattr(self, name) for name in names}
 
     def fit(self, points: Any, normals: Any = None) -> PartDecomposer:
         """Decompose ``points`` (n, 3) with optional ``normals`` (n, 3); return self."""
