@@ -64,6 +64,28 @@ def test_merge_stops_between_thin_and_thick_pieces():
         merge_pieces(pieces, vis, _chain(8), csr_array((8, 8)), thickness=2.0)
 
 
+def test_boundary_cut_does_not_swallow_a_small_part():
+    """A 7 x 7 patch of a 40 x 40 grid lies almost wholly in the band: the cut must not shrink it away."""
+    from scipy.spatial import cKDTree
+
+    from pointparts.convexity import _refine
+    from pointparts.neighborhood import symmetrize
+
+    g = np.arange(40) * 0.025
+    xx, yy = np.meshgrid(g, g)
+    pts = np.column_stack([xx.ravel(), yy.ravel(), np.zeros(xx.size)])
+    nrm = np.tile([0.0, 0.0, 1.0], (len(pts), 1))
+    inner = (np.abs(pts[:, 0] - 0.5) < 0.1) & (np.abs(pts[:, 1] - 0.5) < 0.1)
+    node = np.where(inner, 2, 1)
+    nd, ni = cKDTree(pts).query(pts, k=33)
+    rows = np.repeat(np.arange(len(pts)), 8)
+    graph = symmetrize(csr_array((nd[:, 1:9].ravel(), (rows, ni[:, 1:9].ravel())), shape=(len(pts),) * 2))
+    labels, band = _refine(pts, nrm, graph, node, ni[:, 1:], np.array([1, 2]))
+    assert band[inner].mean() > 0.9
+    assert np.array_equal(labels[inner], node[inner])
+    assert set(np.unique(labels)) == {1, 2}
+
+
 @pytest.mark.parametrize("name", ["dumbbell", "snowman", "cross", "ellipsoid"])
 def test_recovers_parts_of_synthetic_shapes(name):
     shape = datasets.make_shape(name, n_points=4000, random_state=0)

@@ -538,4 +538,10 @@ def _refine(points: np.ndarray, normals: np.ndarray, graph: csr_array, node: np.
         membership[rows, second] = 0.5
     edges = edge_distances(graph, points, normals)
     hard, _ = refine_boundaries(graph, symmetrize(edges.angular), membership, mean_angular=edges.mean_angular)
+    # A part that lies almost wholly in the band can be cut down to a few points: keep its own.
+    before = np.bincount(label, minlength=len(leaves))
+    shrunk = np.bincount(hard, minlength=len(leaves)) < 0.5 * before
+    if shrunk.any():
+        restore = shrunk[label]
+        hard[restore] = label[restore]
     return leaves[hard], band
