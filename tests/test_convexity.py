@@ -180,5 +180,11 @@ def test_max_depth_flattens_the_tree_and_membership_is_first_split():
     assert len(flat.tree.children(0)) == 5
     assert flat.membership.shape == (4000, 5)
     np.testing.assert_allclose(flat.membership.sum(axis=1), 1.0)
-    assert np.array_equal(flat.membership.argmax(axis=1), flat.labels_at_depth(1)) or \
-        rand_index_error(flat.membership.argmax(axis=1), flat.labels_at_depth(1)) == 0.0
+    # The paper's membership (1 / distance to each child's representative): soft, and mostly
+    # agreeing with the first level's labels; each representative belongs to its own part.
+    level = flat.labels_at_depth(1)
+    assert rand_index_error(flat.membership.argmax(axis=1), level) < 0.1
+    assert ((flat.membership > 0.05) & (flat.membership < 0.95)).any()
+    reps = flat.tree.representative[flat.tree.children(0)]
+    np.testing.assert_allclose(flat.membership[reps].max(axis=1), 1.0, atol=1e-6)
+    assert np.array_equal(flat.membership[reps].argmax(axis=1), np.arange(5))

@@ -494,26 +494,35 @@ def convexity_decomposition(
     size = np.bincount(point_node, minlength=len(parent)).astype(np.int64)
     for node in range(len(parent) - 1, 0, -1):
         size[parent[node]] += size[node]
-    representative = np.zeros(len(parent), dtype=np.int64)
+    rep_sample = np.zeros(len(parent), dtype=np.int64)
     weight = np.zeros(len(parent))
     for node, c in enumerate(cluster):
         members = np.flatnonzero(np.isin(pieces, _members(int(c), merge.merges, p)))
         sub = dist[np.ix_(members, members)]
         spread = np.where(np.isfinite(sub), sub, 1e9).sum(axis=1)
-        representative[node] = samples[members[int(np.argmin(spread))]]
+        rep_sample[node] = members[int(np.argmin(spread))]
         weight[node] = merge.convexity[c]
+    representative = samples[rep_sample]
     tree = PartTree(parent=parent, depth=depth, size=size, representative=representative, weight=weight,
                     point_node=point_node)
     params = dict(n_parts=n_parts, n_samples=n_samples, resolution=resolution, n_pieces=n_pieces, tau=tau,
                   kappa=kappa, smooth=smooth, measure=measure, thickness=thickness, sigma=sigma, delta=delta,
                   boundary=boundary, n_auto=int(merge.n_auto), grid_ambiguity=float(grid.ambiguity))
     log.debug("convexity: %d samples, %d pieces, %d parts (automatic %d)", s, p, len(leaves), merge.n_auto)
-    # Membership in the children of the first split (crisp: the method has no fuzzy stage).
+    # Membership in the children of the first split, as the paper defines it from the distances
+    # to their representatives: P(i in c) proportional to 1 / d(i, rep_c).
     membership = None
     first = tree.children(0)
     if len(first):
-        level = tree.nodes_at_depth(1)
-        membership = (level[:, None] == first[None, :]).astype(np.float64)
+        to_rep = dist[:, rep_sample[first]].astype(np.float64)
+        closeness = np.where(np.isfinite(to_rep), 1.0 / np.maximum(to_rep, 1e-12), 0.0)
+        total = closeness.sum(axis=1, keepdims=True)
+        top = np.arange(len(parent))
+        while (depth[top] > 1).any():
+            top = np.where(depth[top] > 1, parent[top], top)
+        own = (top[sample_node][:, None] == first[None, :]).astype(np.float64)
+        closeness = np.where(total > 0, closeness / np.maximum(total, 1e-300), own)
+        membership = closeness[patch]
     return Decomposition(labels=relabel_sequential(point_node), tree=tree, membership=membership,
                          boundary_mask=band, base_indices=samples, patch=patch, normals=normals,
                          params=params)
