@@ -228,6 +228,7 @@ def test_run_benchmark_means_report_and_jobs(tmp_path):
     assert float(rows[0]["ri"]) == pytest.approx(result.models[0].method["ri"], abs=1e-6)
     text = md_path.read_text()
     assert "human vs human" in text and "| tower | 1 |" in text and "parts: bymodel" in text
+    assert "| quantile_method | 2 |" in text  # a given method is named after its callable
     with pytest.raises(FileExistsError, match="use --overwrite"):
         result.write_report(tmp_path / "report")
     result.write_report(tmp_path / "report", overwrite=True)

@@ -564,6 +564,12 @@ class BenchmarkResult:
             for row in rows:
                 writer.writerow({k: (f"{v:.6f}" if isinstance(v, float) else v) for k, v in row.items()})
 
+    @property
+    def method_name(self) -> str:
+        """Name of the method in the tables: "pointparts", or the name of a given callable."""
+        name = self.settings.get("method", "decompose")
+        return "pointparts" if name == "decompose" else str(name)
+
     def to_markdown(self) -> str:
         """Markdown report: settings, the overall and per-category tables, the per-model table."""
         s = self.settings
@@ -588,7 +594,7 @@ class BenchmarkResult:
             "",
             head,
             rule,
-            line("pointparts", n, self.mean("method")),
+            line(self.method_name, n, self.mean("method")),
             line("human vs human", n, self.mean("human")),
             "",
             "## Per category (method)",
@@ -659,7 +665,8 @@ class BenchmarkResult:
             count = sum(m.model.category == cat for m in self.models)
             table.add_row(cat or "-", str(count), *(_fmt(v) for v in self.mean("method", cat).values()))
         table.add_section()
-        table.add_row("pointparts", str(n), *(_fmt(v) for v in self.mean("method").values()), style="bold")
+        table.add_row(self.method_name, str(n), *(_fmt(v) for v in self.mean("method").values()),
+                      style="bold")
         table.add_row("human vs human", str(n), *(_fmt(v) for v in self.mean("human").values()))
         return table
 
