@@ -7,9 +7,11 @@ Usage::
     python benchmarks/bench_stages.py --no-normals          # normals estimated (adds that stage)
 
 For every size the cloud (``datasets.quadruped(n)``, sampled with exact outward normals) is
-generated once and saved to a temporary folder. Two fresh Python processes then load it: one
-times each stage separately with ``time.perf_counter`` (the same calls, in the same order, as
-``decompose``), the other runs ``decompose`` end to end. Each process reports its peak resident
+generated once and saved to a temporary folder. Three fresh Python processes then load it:
+one times each stage of the fuzzy method separately with ``time.perf_counter`` (the same
+calls, in the same order, as ``decompose(method="fuzzy")``), one runs that end to end, and one
+runs the default convexity method end to end (above 50,000 points it works on a random subset
+of 50,000 and labels every other point by its nearest subset point). Each process reports its peak resident
 memory (``resource.getrusage(RUSAGE_SELF).ru_maxrss``, which covers numpy, scipy and PyMaxflow
 allocations alike), so the figures are not polluted by the generation or by the other run.
 
@@ -126,11 +128,11 @@ def run_stages(points: np.ndarray, normals: np.ndarray | None) -> dict[str, floa
     return clock.times
 
 
-def run_end_to_end(points: np.ndarray, normals: np.ndarray | None) -> dict[str, float]:
+def run_end_to_end(points: np.ndarray, normals: np.ndarray | None, method: str) -> dict[str, float]:
     from pointparts.decompose import decompose
 
     start = time.perf_counter()
-    result = decompose(points, normals, method="fuzzy")
+    result = decompose(points, normals, method=method)
     return {"decompose": time.perf_counter() - start, "n_parts": result.n_parts}
 
 
@@ -140,7 +142,10 @@ def worker(path: str, mode: str, no_normals: bool) -> None:
     points = data["points"]
     normals = None if no_normals else data["normals"]
     base = baseline_seconds()
-    times = run_stages(points, normals) if mode == "stages" else run_end_to_end(points, normals)
+    if mode == "stages":
+        times = run_stages(points, normals)
+    else:
+        times = run_end_to_end(points, normals, "fuzzy" if mode == "e2e" else "convexity")
     print(json.dumps({"baseline": base, "times": times, "peak_rss_mb": peak_rss_mb()}))
 
 
@@ -164,7 +169,7 @@ def machine() -> str:
             + f"Python {platform.python_version()}, numpy {np.__version__}, scipy {scipy.__version__}")
 
 
-def bench_size(n: int, no_normals: bool, folder: Path, seed: int) -> tuple[dict, dict, float]:
+def bench_size(n: int, no_normals: bool, folder: Path, seed: int) -> tuple[dict, dict, float, dict]:
     from pointparts import datasets
 
     start = time.perf_counter()
@@ -173,10 +178,11 @@ def bench_size(n: int, no_normals: bool, folder: Path, seed: int) -> tuple[dict,
     path = folder / f"cloud_{n}.npz"
     np.savez(path, points=shape.points, normals=shape.normals)
     del shape
-    return spawn(path, "stages", no_normals), spawn(path, "e2e", no_normals), generated
+    return (spawn(path, "stages", no_normals), spawn(path, "e2e", no_normals), generated,
+            spawn(path, "e2e-convexity", no_normals))
 
 
-def report(results: list[tuple[int, dict, dict, float]], no_normals: bool) -> None:
+def report(results: list[tuple[int, dict, dict, float, dict]], no_normals: bool) -> None:
     sizes = [n for n, *_ in results]
     stage_names = [k for k in results[0][1]["times"] if not k.startswith("n_")]
     head = f"{'stage':<24}" + "".join(f"{f'{n:,} pts':>22}" for n in sizes)
@@ -187,31 +193,36 @@ def report(results: list[tuple[int, dict, dict, float]], no_normals: bool) -> No
     def row(name: str, values: list[tuple[float, float]]) -> None:
         print(f"{name:<24}" + "".join(f"{t:>11.3f}{t / b:>11.2f}" for t, b in values))
 
-    stages = [st for _, st, _, _ in results]
-    ends = [e2e for _, _, e2e, _ in results]
+    stages = [st for _, st, _, _, _ in results]
+    ends = [e2e for _, _, e2e, _, _ in results]
+    convex = [c for *_, c in results]
     for name in stage_names:
         row(name, [(st["times"][name], st["baseline"]) for st in stages])
     row("sum of stages", [(sum(st["times"][k] for k in stage_names), st["baseline"]) for st in stages])
     row("decompose (end to end)", [(e["times"]["decompose"], e["baseline"]) for e in ends])
+    row("convexity (end to end)", [(c["times"]["decompose"], c["baseline"]) for c in convex])
     print("-" * len(head))
 
     def line(name: str, cells: list[str], note: str = "") -> None:
         print(f"{name:<24}" + "".join(cells) + (f"   ({note})" if note else ""))
 
     line("parts found", [f"{e['times']['n_parts']:>22}" for e in ends])
+    line("parts found, convexity", [f"{c['times']['n_parts']:>22}" for c in convex])
     line("peak RSS, stages (MB)", [f"{st['peak_rss_mb']:>22.0f}" for st in stages])
     line("peak RSS, decompose (MB)", [f"{e['peak_rss_mb']:>22.0f}" for e in ends])
+    line("peak RSS, convexity (MB)", [f"{c['peak_rss_mb']:>22.0f}" for c in convex])
     pairs = zip(stages, ends, strict=True)
     line("baseline (s)", [f"{st['baseline']:>11.3f}{e['baseline']:>11.3f}" for st, e in pairs],
          "in the stages run, in the end-to-end run")
-    line("cloud generation (s)", [f"{g:>22.1f}" for *_, g in results], "not included above")
+    line("cloud generation (s)", [f"{g:>22.1f}" for _, _, _, g, _ in results], "not included above")
     if not no_normals:
-        for n, _, e2e, _ in results:
+        for n, _, e2e, _, convexity in results:
             if n in TARGETS:
-                t, mem = e2e["times"]["decompose"], e2e["peak_rss_mb"]
-                ok = "met" if t < TARGETS[n] and mem < MEMORY_TARGET_MB else "NOT met"
-                print(f"target {n:,} pts: < {TARGETS[n]:.0f} s and < {MEMORY_TARGET_MB:.0f} MB -> "
-                      f"{t:.2f} s, {mem:.0f} MB: {ok}")
+                for name, run in (("fuzzy", e2e), ("convexity", convexity)):
+                    t, mem = run["times"]["decompose"], run["peak_rss_mb"]
+                    ok = "met" if t < TARGETS[n] and mem < MEMORY_TARGET_MB else "NOT met"
+                    print(f"target {n:,} pts, {name}: < {TARGETS[n]:.0f} s and < "
+                          f"{MEMORY_TARGET_MB:.0f} MB -> {t:.2f} s, {mem:.0f} MB: {ok}")
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -220,7 +231,7 @@ def main(argv: list[str] | None = None) -> int:
                         help="comma-separated cloud sizes (default: 100000,1000000)")
     parser.add_argument("--no-normals", action="store_true", help="estimate normals instead of giving them")
     parser.add_argument("--seed", type=int, default=0, help="seed of the generated clouds (default: 0)")
-    parser.add_argument("--worker", choices=("stages", "e2e"), help=argparse.SUPPRESS)
+    parser.add_argument("--worker", choices=("stages", "e2e", "e2e-convexity"), help=argparse.SUPPRESS)
     parser.add_argument("--cloud", help=argparse.SUPPRESS)
     args = parser.parse_args(argv)
     if args.worker:
@@ -238,8 +249,8 @@ def main(argv: list[str] | None = None) -> int:
     results = []
     with tempfile.TemporaryDirectory(prefix="pointparts-bench-") as tmp:
         for n in sizes:
-            stages, e2e, generated = bench_size(n, args.no_normals, Path(tmp), args.seed)
-            results.append((n, stages, e2e, generated))
+            stages, e2e, generated, convex = bench_size(n, args.no_normals, Path(tmp), args.seed)
+            results.append((n, stages, e2e, generated, convex))
     report(results, args.no_normals)
     return 0
 

@@ -125,6 +125,24 @@ def test_deterministic_and_invariant(l_shape):
     assert rand_index_error(shuffled.labels, a.labels[perm]) < 0.05
 
 
+def test_large_cloud_is_decomposed_on_a_subset_and_every_point_labelled():
+    shape = datasets.dumbbell(6000, random_state=1)
+    full = convexity_decomposition(shape.points, shape.normals, **FAST)
+    sub = convexity_decomposition(shape.points, shape.normals, max_points=2000, **FAST)
+    assert sub.params["max_points"] == 2000 and sub.labels.shape == (6000,)
+    assert sub.n_parts == full.n_parts == shape.n_parts
+    assert rand_index_error(sub.labels, shape.labels) < 0.05
+    tree = sub.tree
+    assert tree.size[0] == 6000 and np.array_equal(np.bincount(tree.point_node, minlength=tree.n_nodes)[
+        tree.leaves()], tree.size[tree.leaves()])
+    # Representatives and samples index the full cloud, and lie in their own parts.
+    assert np.array_equal(tree.point_node[tree.representative[tree.leaves()]], tree.leaves())
+    assert sub.base_indices.max() < 6000 and sub.membership.shape[0] == 6000
+    perm = np.random.default_rng(4).permutation(6000)
+    shuffled = convexity_decomposition(shape.points[perm], shape.normals[perm], max_points=2000, **FAST)
+    assert rand_index_error(shuffled.labels, sub.labels[perm]) < 0.01
+
+
 def test_open_cloud_returns_none_and_decompose_falls_back(flat_plane):
     assert convexity_decomposition(flat_plane.points, flat_plane.normals, **FAST) is None
     with warnings.catch_warnings(record=True) as caught:

@@ -130,6 +130,14 @@ def test_inner_radius_of_a_thin_plate_is_at_least_half_a_cell():
     np.testing.assert_allclose(r, 0.5 * grid.cell, atol=1.0 * grid.cell)
 
 
+def test_winding_numbers_on_a_subset_decide_the_same_cells():
+    pts = _fibonacci_sphere(20000)
+    full = occupancy_grid(pts, pts, resolution=48)
+    sub = occupancy_grid(pts, pts, resolution=48, max_winding_points=2000)
+    assert sub.closed and np.array_equal(sub.shell, full.shell)
+    assert (sub.occupied != full.occupied).mean() < 0.001
+
+
 def test_thick_box_interior_is_inside_not_shell():
     pts, nrm = _box_surface(np.array([-0.5, -0.5, -0.5]), np.array([0.5, 0.5, 0.5]), 0.02)
     grid = occupancy_grid(pts, nrm, resolution=48)

@@ -45,6 +45,7 @@ from .geodesic import geodesic_distances
 from .inside import occupancy_grid
 from .neighborhood import knn_graph, symmetrize
 from .result import Decomposition, PartTree, relabel_sequential
+from .sampling import random_subset
 from .visibility import farthest_point_samples, visibility_matrix
 
 __all__ = ["MergeTree", "convexity_decomposition", "merge_pieces", "over_segment"]
@@ -358,6 +359,7 @@ def convexity_decomposition(
     sigma: float = 0.5,
     delta: float = 0.5,
     boundary: str = "mincut",
+    max_points: int = 50_000,
     random_state: int | np.random.Generator | None = 0,
 ) -> Decomposition | None:
     """Decompose an oriented, closed cloud into weakly convex parts; see the module docstring.
@@ -396,6 +398,9 @@ def convexity_decomposition(
         Weight of the geodesic term in the distances of the over-segmentation.
     boundary : {"mincut", "argmax"}, default="mincut"
         Min-cut boundaries between the final parts, or the nearest sample's label.
+    max_points : int, default=50000
+        A larger cloud is decomposed on a random subset of this many points (the same for any
+        input order), and every other point takes the label of its nearest subset point.
     random_state : int, Generator or None, default=0
         Seed of the over-segmentation's k-means.
 
@@ -428,7 +433,16 @@ def convexity_decomposition(
     n_samples = check_int(n_samples, name="n_samples", minimum=10)
     n_pieces = check_int(n_pieces, name="n_pieces", minimum=1)
     boundary = check_option(boundary, ("mincut", "argmax"), name="boundary")
+    max_points = check_int(max_points, name="max_points", minimum=10)
     rng = check_random_state(random_state)
+    if len(points) > max_points:
+        keep = random_subset(points, max_points, rng)
+        part = convexity_decomposition(
+            points[keep], normals[keep], n_parts=n_parts, max_depth=max_depth, n_samples=n_samples,
+            resolution=resolution, n_pieces=n_pieces, tau=tau, kappa=kappa, smooth=smooth, measure=measure,
+            thickness=thickness, sigma=sigma, delta=delta, boundary=boundary, max_points=max_points,
+            random_state=rng)
+        return None if part is None else _expand(part, points, normals, keep)
     centre = points.mean(axis=0)
     scale = float(np.linalg.norm(points - centre, axis=1).max()) or 1.0
     local = (points - centre) / scale
@@ -507,7 +521,8 @@ def convexity_decomposition(
                     point_node=point_node)
     params = dict(n_parts=n_parts, n_samples=n_samples, resolution=resolution, n_pieces=n_pieces, tau=tau,
                   kappa=kappa, smooth=smooth, measure=measure, thickness=thickness, sigma=sigma, delta=delta,
-                  boundary=boundary, n_auto=int(merge.n_auto), grid_ambiguity=float(grid.ambiguity))
+                  boundary=boundary, max_points=max_points, n_auto=int(merge.n_auto),
+                  grid_ambiguity=float(grid.ambiguity))
     log.debug("convexity: %d samples, %d pieces, %d parts (automatic %d)", s, p, len(leaves), merge.n_auto)
     # Membership in the children of the first split, as the paper defines it from the distances
     # to their representatives: P(i in c) proportional to 1 / d(i, rep_c).
@@ -526,6 +541,22 @@ def convexity_decomposition(
     return Decomposition(labels=relabel_sequential(point_node), tree=tree, membership=membership,
                          boundary_mask=band, base_indices=samples, patch=patch, normals=normals,
                          params=params)
+
+
+def _expand(part: Decomposition, points: np.ndarray, normals: np.ndarray, keep: np.ndarray) -> Decomposition:
+    """The decomposition of the subset ``points[keep]`` carried to every point by its nearest subset point."""
+    nearest = cKDTree(points[keep]).query(points)[1]
+    tree = part.tree
+    point_node = tree.point_node[nearest]
+    size = np.bincount(point_node, minlength=len(tree.parent)).astype(np.int64)
+    for node in range(len(tree.parent) - 1, 0, -1):
+        size[tree.parent[node]] += size[node]
+    full = PartTree(parent=tree.parent, depth=tree.depth, size=size, representative=keep[tree.representative],
+                    weight=tree.weight, point_node=point_node)
+    membership = None if part.membership is None else part.membership[nearest]
+    return Decomposition(labels=relabel_sequential(point_node), tree=full, membership=membership,
+                         boundary_mask=part.boundary_mask[nearest], base_indices=keep[part.base_indices],
+                         patch=part.patch[nearest], normals=normals, params=part.params)
 
 
 def _refine(points: np.ndarray, normals: np.ndarray, graph: csr_array, node: np.ndarray,

@@ -22,6 +22,7 @@ from scipy import ndimage
 from scipy.spatial import cKDTree
 
 from ._validation import check_float, check_int, check_normals, check_points, check_random_state
+from .sampling import random_subset
 
 __all__ = ["OccupancyGrid", "occupancy_grid", "point_areas", "winding_number"]
 
@@ -211,7 +212,7 @@ class OccupancyGrid:
 
 def occupancy_grid(points: np.ndarray, normals: np.ndarray, *, resolution: int = 128,
                    spacing_factor: float = 1.0, shell_width: int = 1, hole_factor: float = 2.0,
-                   samples_per_region: int = 48,
+                   samples_per_region: int = 48, max_winding_points: int = 50_000,
                    random_state: int | np.random.Generator | None = 0) -> OccupancyGrid:
     """Occupancy grid of an oriented cloud, refined near the surface by a shell of cells.
 
@@ -233,6 +234,9 @@ def occupancy_grid(points: np.ndarray, normals: np.ndarray, *, resolution: int =
         area per sample), so it closes the holes of a random sampling (a few spacings wide).
     samples_per_region : int, default=48
         Winding numbers evaluated per region of free space.
+    max_winding_points : int, default=50000
+        Larger clouds evaluate winding numbers on a random subset of this many points (each
+        standing for a larger area); the shell is built from every point.
     random_state : int, Generator or None, default=0
         Seed of the cells chosen in each region.
 
@@ -264,15 +268,20 @@ def occupancy_grid(points: np.ndarray, normals: np.ndarray, *, resolution: int =
     shell_width = check_int(shell_width, name="shell_width", minimum=0)
     hole_factor = check_float(hole_factor, name="hole_factor", low=0.0)
     samples_per_region = check_int(samples_per_region, name="samples_per_region", minimum=1)
+    max_winding_points = check_int(max_winding_points, name="max_winding_points", minimum=4)
     rng = check_random_state(random_state)
 
     nn, _ = cKDTree(points).query(points, k=2)
     spacing = float(nn[:, 1].mean())
-    areas = point_areas(points)
+    # Winding numbers from a subset of a large cloud: the sum over the surface barely changes.
+    source = random_subset(points, max_winding_points, rng)
+    w_points, w_normals = points[source], normals[source]
+    areas = point_areas(w_points)
     lo, hi = points.min(axis=0), points.max(axis=0)
     cell = max(float((hi - lo).max()) / resolution, spacing_factor * spacing, 1e-12)
     # Cells within ``reach`` of a cell holding a sample form the shell; reach in cells.
-    reach = max(float(shell_width), hole_factor * float(np.sqrt(areas.mean())) / cell)
+    mean_area = float(areas.mean()) * len(source) / len(points)
+    reach = max(float(shell_width), hole_factor * np.sqrt(mean_area) / cell)
     pad = _PAD + int(np.ceil(reach))
     origin = lo - pad * cell
     shape = tuple(np.ceil((hi - lo) / cell).astype(int) + 2 * pad + 1)
@@ -298,10 +307,10 @@ def occupancy_grid(points: np.ndarray, normals: np.ndarray, *, resolution: int =
     centres = origin + np.column_stack(np.unravel_index(picked, shape)) * cell
     # Probes on both sides of some samples: about {0, 1} on a closed surface (0 and 0 across
     # a thin wall), about 1/2 on both sides of an open sheet.
-    probe = rng.choice(len(points), min(_PROBES, len(points)), replace=False)
-    offset = 2.0 * cell * normals[probe]
-    queries = np.vstack([centres, points[probe] + offset, points[probe] - offset])
-    w_queries = np.abs(winding_number(points, normals, queries, areas=areas, beta=1.0))
+    probe = rng.choice(len(w_points), min(_PROBES, len(w_points)), replace=False)
+    offset = 2.0 * cell * w_normals[probe]
+    queries = np.vstack([centres, w_points[probe] + offset, w_points[probe] - offset])
+    w_queries = np.abs(winding_number(w_points, w_normals, queries, areas=areas, beta=1.0))
     w_all = w_queries[:len(centres)]
     sides = w_queries[len(centres):].reshape(2, -1)
     openness = float(np.median(sides.min(axis=0)))
@@ -318,7 +327,7 @@ def occupancy_grid(points: np.ndarray, normals: np.ndarray, *, resolution: int =
                       region, len(members), 100 * share)
     if leaking:
         members = np.concatenate(leaking)
-        occupied.ravel()[members] = _decide_cells(points, normals, areas, members, shape, origin, cell)
+        occupied.ravel()[members] = _decide_cells(w_points, w_normals, areas, members, shape, origin, cell)
     unclear = int(((w_all > 0.25) & (w_all < 0.75)).sum())
     tested = len(w_all)
     ambiguity = unclear / max(tested, 1)

@@ -1,4 +1,4 @@
-"""Area-weighted sampling of triangle meshes into oriented point clouds."""
+"""Sampling: area-weighted points on triangle meshes, and random subsets of point clouds."""
 
 from __future__ import annotations
 
@@ -9,7 +9,7 @@ import numpy as np
 from ._validation import check_int, check_random_state
 from .errors import InvalidInputError
 
-__all__ = ["MeshSample", "face_normals", "sample_surface"]
+__all__ = ["MeshSample", "face_normals", "random_subset", "sample_surface"]
 
 
 @dataclass(frozen=True)
@@ -108,3 +108,38 @@ def sample_surface(
     a, b, c = v[f[face, 0]], v[f[face, 1]], v[f[face, 2]]
     points = (1 - r1)[:, None] * a + (r1 * (1 - r2))[:, None] * b + (r1 * r2)[:, None] * c
     return MeshSample(points=points, normals=normals[face], face_index=face.astype(np.int64))
+
+
+def random_subset(points: np.ndarray, size: int,
+                  random_state: int | np.random.Generator | None = 0) -> np.ndarray:
+    """Indices of ``size`` points drawn at random without replacement, whatever the input order.
+
+    The draw is made on the points sorted by position, so a shuffled cloud gives the same
+    positions (barring duplicate points). All indices, in order, when ``size >= n``.
+
+    Parameters
+    ----------
+    points : (n, 3) float64
+    size : int
+    random_state : int, Generator or None, default=0
+
+    Returns
+    -------
+    (min(size, n),) int64
+        Sorted indices into ``points``.
+
+    Examples
+    --------
+    >>> pts = np.random.default_rng(1).normal(size=(100, 3))
+    >>> order = np.random.default_rng(2).permutation(100)
+    >>> a, b = pts[random_subset(pts, 10)], pts[order][random_subset(pts[order], 10)]
+    >>> bool(np.array_equal(np.sort(a, axis=0), np.sort(b, axis=0)))
+    True
+    """
+    size = check_int(size, name="size", minimum=1)
+    n = len(points)
+    if size >= n:
+        return np.arange(n)
+    rng = check_random_state(random_state)
+    by_position = np.lexsort(np.asarray(points).T[::-1])
+    return np.sort(by_position[rng.choice(n, size, replace=False)])
