@@ -70,31 +70,40 @@ def _trace(grid: OccupancyGrid, start: np.ndarray, delta: np.ndarray, step: floa
 
     Sphere tracing on the clearance field: from a cell of clearance c (distance to the nearest
     free cell) the walk jumps c - √3 cells at once (every cell it skips is occupied), and at
-    least ``step`` cells. All segments advance together; finished ones leave the active set.
+    least ``step`` cells. All segments advance together; finished ones are dropped from the
+    arrays once they are half of them (until then they walk on, ignored).
     """
     clearance = grid.clearance.ravel()
     shape = grid.occupied.shape
-    m0, m1 = shape[1] * shape[2], shape[2]
-    n = len(start)
-    ok = np.zeros(n, dtype=bool)
-    t = np.zeros(n, dtype=np.float32)
-    sx, sy, sz = (np.ascontiguousarray(start[:, k], dtype=np.float32) for k in range(3))
-    dx, dy, dz = (np.ascontiguousarray(delta[:, k], dtype=np.float32) for k in range(3))
+    index_type = np.int32 if clearance.size < 2**31 else np.int64
+    ok = np.zeros(len(start), dtype=bool)
+    which = np.arange(len(start))
+    axes = [[np.ascontiguousarray(start[:, k], dtype=np.float32) for k in range(3)],
+            [np.ascontiguousarray(delta[:, k], dtype=np.float32) for k in range(3)]]
     inv = (1.0 / np.maximum(np.linalg.norm(delta, axis=1), 1e-6)).astype(np.float32)
-    hi = np.array(shape) - 1
-    active = np.arange(n)
-    while active.size:
-        ta = t[active]
-        cx = np.clip(np.rint(sx[active] + ta * dx[active]).astype(np.int64), 0, hi[0])
-        cy = np.clip(np.rint(sy[active] + ta * dy[active]).astype(np.int64), 0, hi[1])
-        cz = np.clip(np.rint(sz[active] + ta * dz[active]).astype(np.int64), 0, hi[2])
-        c = clearance[cx * m0 + cy * m1 + cz]
+    t = np.zeros(len(start), dtype=np.float32)
+    live = np.ones(len(start), dtype=bool)
+    flat = np.empty(len(start), dtype=index_type)
+    while which.size:
+        flat[:] = 0
+        for k, size in enumerate(shape):
+            coord = np.rint(axes[0][k] + t * axes[1][k]).astype(index_type)
+            np.clip(coord, 0, size - 1, out=coord)
+            flat *= size
+            flat += coord
+        c = clearance[flat]
         blocked = c <= 0
-        ta = ta + np.maximum(c - _SQRT3, step) * inv[active]
-        done = ta >= 1.0
-        ok[active[done & ~blocked]] = True
-        t[active] = ta
-        active = active[~(blocked | done)]
+        t += np.maximum(c - _SQRT3, step) * inv
+        ended = live & (blocked | (t >= 1.0))
+        ok[which[ended & ~blocked]] = True
+        live &= ~ended
+        n_live = int(np.count_nonzero(live))
+        if n_live == 0:
+            break
+        if n_live <= len(which) // 2:
+            axes = [[a[live] for a in group] for group in axes]
+            inv, t, which, flat = inv[live], t[live], which[live], flat[live]
+            live = np.ones(n_live, dtype=bool)
     return ok
 
 
