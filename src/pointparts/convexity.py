@@ -19,6 +19,9 @@ clouds). The method:
    final parts are placed by a minimum cut in a band around them
    (:func:`pointparts.boundary.refine_boundaries`), cheap along concave edges.
 
+A cloud of more than ``max_points`` points is decomposed on a random subset of that many, and
+every other point takes the label of its nearest subset point.
+
 Convexity is undefined for a cloud that does not enclose a volume (one scan from one side):
 :func:`convexity_decomposition` then returns None and :func:`pointparts.decompose.decompose`
 falls back to the fuzzy method with a warning.
@@ -505,9 +508,7 @@ def convexity_decomposition(
     if len(leaves) > 1 and boundary == "mincut":
         point_node, band = _refine(local, normals, point_graph, point_node, ni[:, 1:], leaves)
 
-    size = np.bincount(point_node, minlength=len(parent)).astype(np.int64)
-    for node in range(len(parent) - 1, 0, -1):
-        size[parent[node]] += size[node]
+    size = _subtree_sizes(parent, point_node)
     rep_sample = np.zeros(len(parent), dtype=np.int64)
     weight = np.zeros(len(parent))
     for node, c in enumerate(cluster):
@@ -543,14 +544,20 @@ def convexity_decomposition(
                          params=params)
 
 
+def _subtree_sizes(parent: np.ndarray, point_node: np.ndarray) -> np.ndarray:
+    """Points under every node (children come after their parents in ``parent``)."""
+    size = np.bincount(point_node, minlength=len(parent)).astype(np.int64)
+    for node in range(len(parent) - 1, 0, -1):
+        size[parent[node]] += size[node]
+    return size
+
+
 def _expand(part: Decomposition, points: np.ndarray, normals: np.ndarray, keep: np.ndarray) -> Decomposition:
     """The decomposition of the subset ``points[keep]`` carried to every point by its nearest subset point."""
     nearest = cKDTree(points[keep]).query(points)[1]
     tree = part.tree
     point_node = tree.point_node[nearest]
-    size = np.bincount(point_node, minlength=len(tree.parent)).astype(np.int64)
-    for node in range(len(tree.parent) - 1, 0, -1):
-        size[tree.parent[node]] += size[node]
+    size = _subtree_sizes(tree.parent, point_node)
     full = PartTree(parent=tree.parent, depth=tree.depth, size=size, representative=keep[tree.representative],
                     weight=tree.weight, point_node=point_node)
     membership = None if part.membership is None else part.membership[nearest]
