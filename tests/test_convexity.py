@@ -60,6 +60,13 @@ def test_merge_stops_between_thin_and_thick_pieces():
     assert sorted(tree.merges[-1].tolist()) == [4, 5]
     assert merge_pieces(pieces, vis, _chain(8), csr_array((8, 8)), radius=radius, thickness=3.5).n_auto == 1
     assert merge_pieces(pieces, vis, _chain(8), csr_array((8, 8))).n_auto == 1
+    # Crease-free merges (the two sides of one wall) need closer thickness than convex ones.
+    blind = np.kron(np.eye(2, dtype=bool), np.ones((4, 4), bool))
+    two = np.repeat([0, 1], 4)
+    thicker = np.repeat([1.8, 1.0], 4)
+    wall = dict(smooth=0.02, radius=thicker, thickness=2.0)
+    assert merge_pieces(two, blind, _chain(8), csr_array((8, 8)), **wall).n_auto == 1
+    assert merge_pieces(two, blind, _chain(8), csr_array((8, 8)), smooth_thickness=1.5, **wall).n_auto == 2
     with pytest.raises(InvalidInputError, match="thickness needs a radius"):
         merge_pieces(pieces, vis, _chain(8), csr_array((8, 8)), thickness=2.0)
 

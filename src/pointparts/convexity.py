@@ -161,7 +161,7 @@ class MergeTree:
 def merge_pieces(pieces: np.ndarray, visibility: np.ndarray, graph: csr_array, crease: csr_array, *,
                  tau: float = 0.8, kappa: float = 0.1, smooth: float = 0.0,
                  crease_weight: float = 0.5, measure: str = "union", radius: np.ndarray | None = None,
-                 thickness: float | None = None) -> MergeTree:
+                 thickness: float | None = None, smooth_thickness: float | None = None) -> MergeTree:
     """Merge adjacent pieces best first while their union stays weakly convex and uncreased.
 
     The score of merging adjacent clusters a and b is
@@ -169,7 +169,8 @@ def merge_pieces(pieces: np.ndarray, visibility: np.ndarray, graph: csr_array, c
     sample pairs and ``crease`` the mean of the concave angular distance over the graph edges
     between them. Merges that keep ``conv ≥ tau`` and ``crease ≤ kappa``, or that cross no
     crease at all (``crease < smooth``: the two sides of a thin wall, a cup's body), and that
-    join clusters whose geometric-mean ``radius`` differ by at most the factor ``thickness``,
+    join clusters whose geometric-mean ``radius`` differ by at most the factor ``thickness``
+    (``smooth_thickness`` for the crease-free merges: two sides of one wall are equally thick),
     come first; the number of clusters when none is left is :attr:`MergeTree.n_auto`. The
     remaining merges, still best first (non-adjacent clusters last), complete the tree.
 
@@ -199,6 +200,8 @@ def merge_pieces(pieces: np.ndarray, visibility: np.ndarray, graph: csr_array, c
     thickness : float, optional
         Largest ratio (≥ 1) of the clusters' geometric-mean radii a merge may join; None
         ignores thickness.
+    smooth_thickness : float, optional
+        The same ratio for the merges allowed by ``smooth`` alone; None: ``thickness``.
 
     Returns
     -------
@@ -218,6 +221,8 @@ def merge_pieces(pieces: np.ndarray, visibility: np.ndarray, graph: csr_array, c
     kappa = check_float(kappa, name="kappa", low=0.0)
     if thickness is not None:
         thickness = check_float(thickness, name="thickness", low=1.0)
+        smooth_thickness = thickness if smooth_thickness is None else check_float(
+            smooth_thickness, name="smooth_thickness", low=1.0)
         if radius is None or np.shape(radius) != np.shape(pieces):
             msg = f"thickness needs a radius per sample, shape {np.shape(pieces)}, got {np.shape(radius)}"
             raise InvalidInputError(msg)
@@ -263,10 +268,14 @@ def merge_pieces(pieces: np.ndarray, visibility: np.ndarray, graph: csr_array, c
                           / np.maximum(n_edges, 1.0), np.inf)
         score = union - crease_weight * np.where(adjacent, crease, 0.0)
         np.fill_diagonal(score, -np.inf)
-        allowed = adjacent & (((union >= tau) & (crease <= kappa)) | (crease < smooth))
+        convex = (union >= tau) & (crease <= kappa)
+        uncreased = crease < smooth
         if thickness is not None:
             mean_log = log_radius[ids] / size[ids]
-            allowed &= np.abs(mean_log[:, None] - mean_log[None, :]) <= np.log(thickness)
+            ratio = np.abs(mean_log[:, None] - mean_log[None, :])
+            convex &= ratio <= np.log(thickness)
+            uncreased &= ratio <= np.log(smooth_thickness)
+        allowed = adjacent & (convex | uncreased)
         np.fill_diagonal(allowed, False)
         if n_auto is None and not allowed.any():
             n_auto = len(ids)
@@ -359,6 +368,7 @@ def convexity_decomposition(
     smooth: float = 0.02,
     measure: str = "cross",
     thickness: float | None = 2.0,
+    smooth_thickness: float | None = 1.5,
     sigma: float = 0.5,
     delta: float = 0.5,
     boundary: str = "mincut",
@@ -395,6 +405,9 @@ def convexity_decomposition(
     thickness : float or None, default=2.0
         Largest ratio of inner radii between two parts a merge may join; None ignores
         thickness (the method before it was added).
+    smooth_thickness : float or None, default=1.5
+        The same for the merges that ``smooth`` alone allows (the two sides of one wall are
+        equally thick; a finger that meets the palm without a crease is not); None: ``thickness``.
     sigma : float, default=0.5
         Width of the distance kernel of the over-segmentation.
     delta : float, default=0.5
@@ -443,7 +456,8 @@ def convexity_decomposition(
         part = convexity_decomposition(
             points[keep], normals[keep], n_parts=n_parts, max_depth=max_depth, n_samples=n_samples,
             resolution=resolution, n_pieces=n_pieces, tau=tau, kappa=kappa, smooth=smooth, measure=measure,
-            thickness=thickness, sigma=sigma, delta=delta, boundary=boundary, max_points=max_points,
+            thickness=thickness, smooth_thickness=smooth_thickness, sigma=sigma, delta=delta,
+            boundary=boundary, max_points=max_points,
             random_state=rng)
         return None if part is None else _expand(part, points, normals, keep)
     centre = points.mean(axis=0)
@@ -468,7 +482,8 @@ def convexity_decomposition(
     p = int(pieces.max()) + 1
     radius = None if thickness is None else grid.inner_radius(sp, sn)
     merge = merge_pieces(pieces, vis, graph, crease, tau=tau, kappa=kappa, smooth=smooth,
-                         measure=measure, radius=radius, thickness=thickness)
+                         measure=measure, radius=radius, thickness=thickness,
+                         smooth_thickness=smooth_thickness)
     k = merge.n_auto if n_parts is None else n_parts
     if k > p:
         import warnings
@@ -521,7 +536,8 @@ def convexity_decomposition(
     tree = PartTree(parent=parent, depth=depth, size=size, representative=representative, weight=weight,
                     point_node=point_node)
     params = dict(n_parts=n_parts, n_samples=n_samples, resolution=resolution, n_pieces=n_pieces, tau=tau,
-                  kappa=kappa, smooth=smooth, measure=measure, thickness=thickness, sigma=sigma, delta=delta,
+                  kappa=kappa, smooth=smooth, measure=measure, thickness=thickness,
+                  smooth_thickness=smooth_thickness, sigma=sigma, delta=delta,
                   boundary=boundary, max_points=max_points, n_auto=int(merge.n_auto),
                   grid_ambiguity=float(grid.ambiguity))
     log.debug("convexity: %d samples, %d pieces, %d parts (automatic %d)", s, p, len(leaves), merge.n_auto)
