@@ -156,9 +156,9 @@ def decompose(
         above. A cloud that does not enclose a volume falls back to "fuzzy" with a warning.
     convexity_options : dict, optional
         Further keywords of :func:`pointparts.convexity.convexity_decomposition` (``tau``,
-        ``kappa``, ``smooth``, ``thickness``, ``measure``, ``n_samples``, ``resolution``,
-        ``n_pieces``, ``sigma``, ``delta``), e.g. ``{"thickness": None, "tau": 0.8}`` for the
-        method without its thickness cue.
+        ``kappa``, ``smooth``, ``thickness``, ``smooth_thickness``, ``measure``, ``n_samples``,
+        ``resolution``, ``n_pieces``, ``sigma``, ``delta``, ``max_points``), e.g.
+        ``{"thickness": None, "tau": 0.8}`` for the method without its thickness cue.
 
     Returns
     -------
