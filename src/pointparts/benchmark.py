@@ -760,13 +760,8 @@ def run_benchmark(
         for model in models:
             _target_parts(model, parts)
     options = dict(method_options or {})
-    if jobs > 1 and method is None and "n_jobs" not in options:
-        import inspect
-
-        from .decompose import decompose
-
-        if "n_jobs" in inspect.signature(decompose).parameters:
-            options["n_jobs"] = 1  # one process per model already; do not oversubscribe the cores
+    if jobs > 1 and method is None:
+        options.setdefault("n_jobs", 1)  # one process per model already; do not oversubscribe the cores
     kwargs = dict(n_points=n_points, parts=parts, use_normals=use_normals, weighting=weighting,
                   method_options=options, random_state=random_state, method=method)
     start = time.perf_counter()

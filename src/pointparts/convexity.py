@@ -30,6 +30,7 @@ falls back to the fuzzy method with a warning.
 from __future__ import annotations
 
 import logging
+import warnings
 from dataclasses import dataclass
 from typing import Any
 
@@ -43,7 +44,7 @@ from scipy.spatial import cKDTree
 from ._validation import check_float, check_int, check_normals, check_option, check_points, check_random_state
 from .boundary import refine_boundaries
 from .distance import edge_distances
-from .errors import InvalidInputError
+from .errors import InvalidInputError, PointpartsWarning
 from .geodesic import geodesic_distances
 from .inside import occupancy_grid
 from .neighborhood import knn_graph, symmetrize
@@ -113,7 +114,8 @@ def over_segment(visibility: np.ndarray, distances: np.ndarray, graph: csr_array
 
 def _connected_pieces(labels: np.ndarray, graph: csr_array, min_size: int = 3) -> np.ndarray:
     """Split labels into connected pieces of ``graph``; absorb pieces smaller than ``min_size``."""
-    coo = csr_array(graph).tocoo()
+    graph = csr_array(graph)
+    coo = graph.tocoo()
     same = labels[coo.row] == labels[coo.col]
     inner = csr_array((np.ones(int(same.sum())), (coo.row[same], coo.col[same])), shape=graph.shape)
     _, pieces = connected_components(inner, directed=False)
@@ -126,7 +128,7 @@ def _connected_pieces(labels: np.ndarray, graph: csr_array, min_size: int = 3) -
             if idx.size == 0:
                 break
             for i in idx:
-                nbrs = coo.col[coo.row == i]
+                nbrs = graph.indices[graph.indptr[i]:graph.indptr[i + 1]]
                 nbrs = nbrs[counts[pieces[nbrs]] >= min_size]
                 if nbrs.size:
                     pieces[i] = np.bincount(pieces[nbrs]).argmax()
@@ -264,8 +266,8 @@ def merge_pieces(pieces: np.ndarray, visibility: np.ndarray, graph: csr_array, c
         n_edges = edges[np.ix_(ids, ids)]
         n_edges = n_edges + n_edges.T
         adjacent = n_edges > 0
-        crease = np.where(adjacent, (crease_sum[np.ix_(ids, ids)] + crease_sum[np.ix_(ids, ids)].T)
-                          / np.maximum(n_edges, 1.0), np.inf)
+        sub_crease = crease_sum[np.ix_(ids, ids)]
+        crease = np.where(adjacent, (sub_crease + sub_crease.T) / np.maximum(n_edges, 1.0), np.inf)
         score = union - crease_weight * np.where(adjacent, crease, 0.0)
         np.fill_diagonal(score, -np.inf)
         convex = (union >= tau) & (crease <= kappa)
@@ -281,9 +283,8 @@ def merge_pieces(pieces: np.ndarray, visibility: np.ndarray, graph: csr_array, c
             n_auto = len(ids)
         if allowed.any():
             pick = np.where(allowed, score, -np.inf)
-        elif adjacent.any() and (adjacent & ~np.eye(len(ids), dtype=bool)).any():
+        elif adjacent.any():  # only cut edges are counted, so no cluster is adjacent to itself
             pick = np.where(adjacent, score, -np.inf)
-            np.fill_diagonal(pick, -np.inf)
         else:
             pick = score
         flat = int(np.argmax(pick))
@@ -451,15 +452,10 @@ def convexity_decomposition(
     boundary = check_option(boundary, ("mincut", "argmax"), name="boundary")
     max_points = check_int(max_points, name="max_points", minimum=10)
     rng = check_random_state(random_state)
+    all_points, all_normals, keep = points, normals, None
     if len(points) > max_points:
         keep = random_subset(points, max_points, rng)
-        part = convexity_decomposition(
-            points[keep], normals[keep], n_parts=n_parts, max_depth=max_depth, n_samples=n_samples,
-            resolution=resolution, n_pieces=n_pieces, tau=tau, kappa=kappa, smooth=smooth, measure=measure,
-            thickness=thickness, smooth_thickness=smooth_thickness, sigma=sigma, delta=delta,
-            boundary=boundary, max_points=max_points,
-            random_state=rng)
-        return None if part is None else _expand(part, points, normals, keep)
+        points, normals = points[keep], normals[keep]
     centre = points.mean(axis=0)
     scale = float(np.linalg.norm(points - centre, axis=1).max()) or 1.0
     local = (points - centre) / scale
@@ -486,10 +482,6 @@ def convexity_decomposition(
                          smooth_thickness=smooth_thickness)
     k = merge.n_auto if n_parts is None else n_parts
     if k > p:
-        import warnings
-
-        from .errors import PointpartsWarning
-
         warnings.warn(f"n_parts={k} cannot be reached: the over-segmentation has {p} pieces",
                       PointpartsWarning, stacklevel=2)
         k = p
@@ -555,9 +547,10 @@ def convexity_decomposition(
         own = (top[sample_node][:, None] == first[None, :]).astype(np.float64)
         closeness = np.where(total > 0, closeness / np.maximum(total, 1e-300), own)
         membership = closeness[patch]
-    return Decomposition(labels=relabel_sequential(point_node), tree=tree, membership=membership,
-                         boundary_mask=band, base_indices=samples, patch=patch, normals=normals,
-                         params=params)
+    result = Decomposition(labels=relabel_sequential(point_node), tree=tree, membership=membership,
+                           boundary_mask=band, base_indices=samples, patch=patch, normals=normals,
+                           params=params)
+    return result if keep is None else _expand(result, all_points, all_normals, keep)
 
 
 def _subtree_sizes(parent: np.ndarray, point_node: np.ndarray) -> np.ndarray:

@@ -21,6 +21,7 @@ from ._validation import (
     check_points,
     check_random_state,
 )
+from .convexity import convexity_decomposition
 from .distance import edge_distances
 from .errors import InvalidInputError, NotFittedError, PointpartsWarning
 from .geodesic import geodesic_distances
@@ -238,8 +239,6 @@ def decompose(
                 normals = _smooth_normals(local, normals)
         if params["method"] == "convexity":
             with stage("parts by convexity"):
-                from .convexity import convexity_decomposition
-
                 convex = convexity_decomposition(local, normals, n_parts=params["n_parts"],
                                                  max_depth=params["max_depth"], boundary=params["boundary"],
                                                  random_state=random_state, **params["convexity_options"])
@@ -304,8 +303,6 @@ def _node_sizes(parent: np.ndarray, point_node: np.ndarray) -> np.ndarray:
 
 def _check_convexity_options(options: dict[str, Any] | None) -> dict[str, Any]:
     """Keywords for convexity_decomposition, minus those decompose passes itself."""
-    from .convexity import convexity_decomposition
-
     if options is None:
         return {}
     if not isinstance(options, dict):
