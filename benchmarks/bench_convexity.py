@@ -23,8 +23,7 @@ from bench_stages import baseline_seconds  # the same folder: run as a script
 
 from pointparts import datasets
 from pointparts.convexity import convexity_decomposition
-from pointparts.inside import occupancy_grid
-from pointparts.visibility import farthest_point_samples, visibility_matrix
+from pointparts.convexity import farthest_point_samples, occupancy_grid, visibility_matrix
 
 
 def _clouds(data: Path | None, n_points: int):
@@ -33,7 +32,7 @@ def _clouds(data: Path | None, n_points: int):
             shape = datasets.make_shape(name, n_points=n_points, random_state=0)
             yield name, shape.points, shape.normals
         return
-    from pointparts.benchmark import find_models, read_off
+    from pointparts.evaluation.psb import find_models, read_off
     from pointparts.sampling import sample_surface
 
     for model in find_models(data)[:5]:

@@ -86,50 +86,26 @@ class Clock:
 
 
 def run_stages(points: np.ndarray, normals: np.ndarray | None) -> dict[str, float]:
-    """Each stage of ``decompose`` with its default options, timed on its own."""
-    from pointparts.distance import edge_distances
-    from pointparts.geodesic import geodesic_distances
-    from pointparts.hierarchy import SplitOptions, build_hierarchy
-    from pointparts.neighborhood import delaunay_graph, symmetrize
+    """Each stage of the fuzzy method with its default options, timed by the pipeline's own stages."""
+    from pointparts import METHODS, FuzzyOptions
+    from pointparts._validation import unit_frame
     from pointparts.normals import estimate_normals
-    from pointparts.result import PartTree, relabel_sequential
-    from pointparts.simplify import simplify
 
     clock = Clock()
     with clock("centre and scale"):
-        centre = points.mean(axis=0)
-        local = (points - centre) / float(np.linalg.norm(points - centre, axis=1).max())
+        local, _, _ = unit_frame(points)
     if normals is None:
         with clock("normals (PCA + orient)"):
             normals = estimate_normals(local)
-    with clock("simplify"):
-        base = simplify(local, n_base=3000)
-    bp, bn = local[base.indices], normals[base.indices]
-    with clock("graph (Delaunay)"):
-        graph = delaunay_graph(bp, bn, n_neighbors=22)
-    with clock("edge distances"):
-        edges = edge_distances(graph, bp, bn)
-    with clock("shortest paths"):
-        dist = geodesic_distances(edges.weights, n_jobs=-1)
-    with clock("hierarchy"):
-        hier = build_hierarchy(dist, symmetrize(graph), symmetrize(edges.angular), symmetrize(edges.concave),
-                               bn, mean_angular=edges.mean_angular, options=SplitOptions())
-    with clock("label mapping"):
-        point_node = hier.base_node[base.patch]
-        size = np.bincount(point_node, minlength=len(hier.parent)).astype(np.int64)
-        for node in range(len(hier.parent) - 1, 0, -1):
-            size[hier.parent[node]] += size[node]
-        tree = PartTree(parent=hier.parent, depth=hier.depth, size=size,
-                        representative=base.indices[hier.representative], weight=hier.weight,
-                        point_node=point_node)
-        labels = relabel_sequential(point_node)
-    clock.times["n_parts"] = int(labels.max()) + 1
-    clock.times["n_levels"] = tree.max_depth + 1
+    result = METHODS["fuzzy"].run(local, normals, FuzzyOptions(), n_parts=None, max_depth=None,
+                                  boundary="mincut", rng=np.random.default_rng(0), n_jobs=-1, stage=clock)
+    clock.times["n_parts"] = result.n_parts
+    clock.times["n_levels"] = result.max_depth + 1
     return clock.times
 
 
 def run_end_to_end(points: np.ndarray, normals: np.ndarray | None, method: str) -> dict[str, float]:
-    from pointparts.decompose import decompose
+    from pointparts import decompose
 
     start = time.perf_counter()
     result = decompose(points, normals, method=method)

@@ -45,23 +45,35 @@ def test_decompose_options_reach_the_method(cloud_xyz, tmp_path):
     assert len(np.unique(np.loadtxt(labels))) == 2
 
 
-def test_set_reaches_decompose_and_the_convexity_method(cloud_xyz, tmp_path, capsys):
-    from pointparts.decompose import decompose
+def test_set_reaches_the_method_and_foreign_options_are_refused(cloud_xyz, tmp_path, capsys):
+    from pointparts import ConvexityOptions, decompose
 
     path, shape = cloud_xyz
     labels = tmp_path / "labels.txt"
     assert main(["-q", "decompose", str(path), "--labels", str(labels), "--set", "convexity.n_samples=300",
-                 "--set", "convexity.thickness=none", "--set", "max_parts=5"]) == 0
-    expected = decompose(shape.points, shape.normals, max_parts=5,
-                         convexity_options={"n_samples": 300, "thickness": None})
+                 "--set", "thickness_ratio=none"]) == 0
+    options = ConvexityOptions(n_samples=300, thickness_ratio=None)
+    expected = decompose(shape.points, shape.normals, method=options)
     assert np.array_equal(np.loadtxt(labels, dtype=np.int64), expected.labels)
-    for bad, message in ((["--set", "foo=1"], "unknown option 'foo'"),
-                         (["--set", "fuzzy.tau=1"], "is not NAME or convexity.NAME"),
-                         (["--set", "convexity.taus=1"], "unknown option 'taus'")):
+    for bad, message in ((["--set", "foo=1"], "convexity has no option 'foo'"),
+                         (["--set", "fuzzy.tau=1"], "fuzzy has no option 'tau'"),
+                         (["--set", "fuzzy.delta=1"], "'delta' is an option of --method fuzzy"),
+                         (["--method", "fuzzy", "--set", "tau=1"],
+                          "'tau' is an option of --method convexity"),
+                         (["--delta", "0.5"],
+                          "--delta is an option of --method fuzzy, not of --method convexity"),
+                         (["--mode", "binary"], "--mode is an option of --method fuzzy"),
+                         (["--set", "max_parts=5"], "'max_parts' is an option of --method fuzzy"),
+                         (["--set", "convexity.taus=1"], "convexity has no option 'taus'"),
+                         (["--set", "convexity.tau=abc"],
+                          "convexity.tau must be a number in [0, 1], got 'abc'"),
+                         (["--set", "convexity.tau=2"], "convexity.tau must be a number in [0, 1], got 2.0"),
+                         (["--method", "fuzzy", "--set", "average_refine=maybe"], "must be true or false"),
+                         (["--fallback", "magic"], "--fallback must be one of convexity, fuzzy or none")):
         out = tmp_path / "bad.ply"
         assert main(["-q", "decompose", str(path), "-o", str(out), *bad]) == 1
         err = capsys.readouterr().err
-        assert message in err and len(err.strip().splitlines()) == 1
+        assert message in err and len(err.strip().splitlines()) == 1, err
         assert not out.exists()
 
 
@@ -88,6 +100,7 @@ def test_usage_error_exits_2():
     assert exc.value.code == 2
 
 
+@pytest.mark.slow
 def test_demo_writes_its_outputs(tmp_path, capsys):
     out = tmp_path / "demo"
     assert main(["-q", "demo", "-o", str(out)]) == 0

@@ -5,8 +5,15 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from pointparts import InvalidInputError, NotFittedError, PartDecomposer, PointpartsWarning, datasets
-from pointparts.decompose import decompose
+from pointparts import (
+    FuzzyOptions,
+    InvalidInputError,
+    NotFittedError,
+    PartDecomposer,
+    PointpartsWarning,
+    datasets,
+    decompose,
+)
 from pointparts.evaluation import rand_index_error
 
 MAX_RI_ERROR = 0.05
@@ -27,6 +34,7 @@ def shapes():
             ("dumbbell", "snowman", "cross", "table", "quadruped", "ellipsoid")}
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("method", ["convexity", "fuzzy"])
 @pytest.mark.parametrize("given", [True, False], ids=["normals-given", "normals-estimated"])
 @pytest.mark.parametrize("name", ["dumbbell", "snowman", "cross", "table", "quadruped"])
@@ -38,6 +46,7 @@ def test_parts_are_recovered(shapes, name, given, method, request):
     assert rand_index_error(result.labels, shape.labels) <= MAX_RI_ERROR
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("method", ["convexity", "fuzzy"])
 @pytest.mark.parametrize("given", [True, False], ids=["normals-given", "normals-estimated"])
 def test_convex_ellipsoid_stays_whole(shapes, given, method):
@@ -63,6 +72,7 @@ def small_result(small, method):
     return decompose(small.points, small.normals, method=method)
 
 
+@pytest.mark.slow
 def test_result_is_consistent(small, small_result):
     r = small_result
     n = len(small.points)
@@ -82,17 +92,20 @@ def test_result_is_consistent(small, small_result):
     assert r.level_labels().shape == (r.max_depth + 1, n)
 
 
+@pytest.mark.slow
 def test_same_seed_same_labels(small, small_result, method):
     again = decompose(small.points, small.normals, random_state=0, method=method)
     assert np.array_equal(again.labels, small_result.labels)
 
 
+@pytest.mark.slow
 def test_invariant_to_point_order(small, small_result, method):
     perm = np.random.default_rng(11).permutation(len(small.points))
     result = decompose(small.points[perm], small.normals[perm], method=method)
     assert rand_index_error(result.labels, small_result.labels[perm]) == 0.0
 
 
+@pytest.mark.slow
 def test_invariant_to_rigid_motion_and_scale(small, small_result, method):
     rng = np.random.default_rng(12)
     q, _ = np.linalg.qr(rng.normal(size=(3, 3)))
@@ -102,37 +115,43 @@ def test_invariant_to_rigid_motion_and_scale(small, small_result, method):
     assert rand_index_error(result.labels, small_result.labels) < 1e-3
 
 
+@pytest.mark.slow
 def test_float32_input(small, small_result, method):
     result = decompose(small.points.astype(np.float32), small.normals.astype(np.float32),
                        method=method)
     assert rand_index_error(result.labels, small_result.labels) < 1e-2
 
 
+@pytest.mark.slow
 def test_n_parts_gives_exactly_that_many(small, method):
     for k in (2, 4):
         result = decompose(small.points, small.normals, n_parts=k, method=method)
         assert result.n_parts == k
 
 
+@pytest.mark.slow
 def test_binary_mode_splits_in_two(small):
-    result = decompose(small.points, small.normals, mode="binary", n_parts=3, method="fuzzy")
+    result = decompose(small.points, small.normals, n_parts=3, method=FuzzyOptions(mode="binary"))
     assert result.n_parts == 3
     assert all(len(result.tree.children(i)) in (0, 2) for i in range(result.tree.n_nodes))
 
 
+@pytest.mark.slow
 def test_max_depth_bounds_levels(small, method):
     result = decompose(small.points, small.normals, n_parts=6, max_depth=1, method=method)
     assert result.max_depth <= 1
 
 
-@pytest.mark.parametrize("option", [{"graph": "knn"}, {"boundary": "argmax"}, {"priority": "paper"},
+@pytest.mark.parametrize("option", [{"graph": "knn"}, {"priority": "paper"},
                                     {"medoid_power": 1.0, "average_refine": False}])
+@pytest.mark.slow
 def test_options_run_and_label_every_point(small, option):
-    result = decompose(small.points, small.normals, method="fuzzy", **option)
+    result = decompose(small.points, small.normals, method=FuzzyOptions(**option), boundary="argmax")
     assert result.labels.shape == (len(small.points),)
     assert result.labels.min() == 0
 
 
+@pytest.mark.slow
 def test_disconnected_pieces_are_separate_parts(method):
     a = datasets.ellipsoid(1500, random_state=1, transform=False)
     pts = np.vstack([a.points, a.points + [10.0, 0, 0]])
@@ -154,11 +173,11 @@ def test_unreachable_n_parts_warns():
     ({"points": np.full((20, 3), np.nan)}, "non-finite"),
     ({"normals": np.zeros((20, 3))}, "zero-length"),
     ({"normals": np.ones((19, 3))}, "one row per point"),
-    ({"mode": "ternary"}, "mode must be one of"),
-    ({"graph": "voronoi"}, "graph must be one of"),
     ({"n_parts": 0}, "n_parts must be at least 1"),
-    ({"delta": 2.0}, "delta must be"),
     ({"boundary": "snap"}, "boundary must be one of"),
+    ({"method": "convex"}, "method must be one of 'convexity', 'fuzzy'"),
+    ({"fallback": "magic"}, "fallback must be one of"),
+    ({"smooth_normals": "no"}, "smooth_normals must be true or false"),
 ])
 def test_invalid_input(kwargs, match):
     rng = np.random.default_rng(0)
@@ -167,6 +186,7 @@ def test_invalid_input(kwargs, match):
         decompose(args.pop("points"), args.pop("normals"), **args)
 
 
+@pytest.mark.slow
 def test_estimator(small, small_result, method):
     est = PartDecomposer(method=method)
     with pytest.raises(NotFittedError, match="not fitted"):

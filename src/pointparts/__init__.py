@@ -2,30 +2,40 @@
 
 from __future__ import annotations
 
-from . import benchmark, datasets, evaluation, io
-from .decompose import PartDecomposer, decompose
+from typing import Any
+
+from . import datasets, evaluation, io
+from ._decompose import PartDecomposer, decompose
+from ._options import METHODS, MethodOptions
+from .convexity import ConvexityOptions
 from .errors import (
     FileFormatError,
     InvalidInputError,
     MissingDependencyError,
+    NotClosedError,
     NotFittedError,
     PointpartsError,
     PointpartsWarning,
 )
-from .io import PointCloudData, read_points, write_points
-from .render import load_result, render_levels, save_png, tree_from_levels
-from .result import Decomposition, PartTree, relabel_sequential
+from .fuzzy import FuzzyOptions
+from .io import PointCloudData, load_result, read_points, write_points
+from .result import Decomposition, PartTree, relabel_sequential, tree_from_levels
 from .sampling import MeshSample, sample_surface
-from .viewer import viewer_figure, write_html
+from .viz import render_levels, save_png, viewer_figure, write_html
 
 __version__ = "0.1.0"
 
 __all__ = [
+    "METHODS",
+    "ConvexityOptions",
     "Decomposition",
     "FileFormatError",
+    "FuzzyOptions",
     "InvalidInputError",
     "MeshSample",
+    "MethodOptions",
     "MissingDependencyError",
+    "NotClosedError",
     "NotFittedError",
     "PartDecomposer",
     "PartTree",
@@ -33,7 +43,6 @@ __all__ = [
     "PointpartsError",
     "PointpartsWarning",
     "__version__",
-    "benchmark",
     "datasets",
     "decompose",
     "evaluation",
@@ -49,3 +58,12 @@ __all__ = [
     "write_html",
     "write_points",
 ]
+
+
+def __getattr__(name: str) -> Any:
+    if name == "benchmark":  # pointparts < 0.2; now pointparts.evaluation.psb
+        from . import benchmark
+
+        return benchmark
+    msg = f"module 'pointparts' has no attribute {name!r}"
+    raise AttributeError(msg)

@@ -9,6 +9,9 @@ import numpy as np
 
 from .errors import InvalidInputError
 
+MIN_POINTS = 10
+"""Fewest points a decomposition works with."""
+
 
 def check_points(points: Any, *, name: str = "points", min_points: int = 1) -> np.ndarray:
     """Return ``points`` as a new C-contiguous (n, 3) float64 array, or raise.
@@ -122,3 +125,19 @@ def check_random_state(seed: Any) -> np.random.Generator:
         return np.random.default_rng(seed)
     msg = f"random_state must be None, an int or a numpy Generator, got {seed!r}"
     raise InvalidInputError(msg)
+
+
+def unit_frame(points: np.ndarray) -> tuple[np.ndarray, np.ndarray, float]:
+    """``points`` (n, 3) moved to their centroid and scaled to unit radius; also the centre and scale.
+
+    Results of the methods do not depend on position or scale: both work in this frame.
+
+    Examples
+    --------
+    >>> local, centre, scale = unit_frame(np.array([[0.0, 0, 0], [4, 0, 0]]))
+    >>> local.tolist(), centre.tolist(), scale
+    ([[-1.0, 0.0, 0.0], [1.0, 0.0, 0.0]], [2.0, 0.0, 0.0], 2.0)
+    """
+    centre = points.mean(axis=0)
+    scale = float(np.linalg.norm(points - centre, axis=1).max()) or 1.0
+    return (points - centre) / scale, centre, scale

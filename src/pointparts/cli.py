@@ -3,7 +3,6 @@
 from __future__ import annotations
 
 import argparse
-import inspect
 import logging
 import sys
 import time
@@ -17,74 +16,85 @@ log = logging.getLogger("pointparts")
 
 
 def _add_decompose_options(p: argparse.ArgumentParser, *, parts: bool = True) -> None:
-    """Options of the method, shared by ``decompose``, ``demo`` and ``benchmark`` (its own --parts)."""
+    """Options of the methods, shared by ``decompose``, ``demo`` and ``benchmark`` (its own --parts).
+
+    Each method's flags are made from the fields of its options class, so they cannot drift.
+    """
+    from ._decompose import METHODS
+
     g = p.add_argument_group("method")
-    g.add_argument("--method", choices=("fuzzy", "convexity"), default="convexity",
-                   help="the paper's fuzzy clustering, or parts by weak convexity and concave creases "
-                        "(falls back to fuzzy on clouds that are not closed) (default: convexity)")
+    names = ", ".join(f"{name}: {m.summary}" for name, m in METHODS.items())
+    g.add_argument("--method", choices=tuple(METHODS), default="convexity",
+                   help=f"{names} (default: convexity)")
     if parts:
         g.add_argument("--parts", type=int, default=None, metavar="K",
                        help="exact number of final parts (default: chosen automatically)")
     g.add_argument("--depth", type=int, default=None, metavar="D",
-                   help="maximum hierarchy depth (default: 8, unlimited with --parts)")
-    g.add_argument("--mode", choices=("kway", "binary"), default="kway",
-                   help="k-way splits with automatic k, or the paper's binary splits (default: kway)")
-    g.add_argument("--graph", choices=("delaunay", "knn"), default="delaunay",
-                   help="neighbourhood graph on the base set (default: delaunay)")
-    g.add_argument("--neighbors", type=int, default=22, metavar="K",
-                   help="neighbours collected per base point (default: 22)")
-    g.add_argument("--base-size", type=int, default=3000, metavar="M",
-                   help="points in the simplified base set (default: 3000)")
+                   help="maximum hierarchy depth (default: 8 for fuzzy with automatic parts, else unlimited)")
     g.add_argument("--boundary", choices=("mincut", "argmax"), default="mincut",
-                   help="boundary refinement inside the fuzzy band (default: mincut)")
-    g.add_argument("--delta", type=float, default=0.02, metavar="X",
-                   help="weight of the geodesic term against the angular term in the edge "
-                        "distance, the paper's delta (default: 0.02)")
-    g.add_argument("--eta-convex", type=float, default=0.1, metavar="X",
-                   help="weight of the angular term on convex edges (default: 0.1)")
-    g.add_argument("--eta-concave", type=float, default=1.0, metavar="X",
-                   help="weight of the angular term on concave edges (default: 1.0)")
-    g.add_argument("--concavity", choices=("either", "sum"), default="either",
-                   help="concavity test: either tangent-plane test, or the paper-style sum (default: either)")
-    g.add_argument("--priority", choices=("sized", "paper"), default="sized",
-                   help="split order: eq. (5) times part size, or eq. (5) alone (default: sized)")
+                   help="boundaries between parts by minimum cut, or the most likely part (default: mincut)")
     g.add_argument("--smooth-normals", action="store_true",
                    help="replace given normals by PCA normals signed like them (smooths facet noise)")
+    g.add_argument("--fallback", default="fuzzy", metavar="METHOD|none",
+                   help="method to run when the chosen one does not apply, e.g. convexity on a cloud "
+                        "that encloses no volume; none: fail instead (default: fuzzy)")
     g.add_argument("--seed", type=int, default=0, help="random seed (default: 0)")
-    g.add_argument("--set", action="append", default=[], metavar="NAME=VALUE", dest="options",
-                   help="any other keyword of pointparts.decompose.decompose, e.g. --set priority=paper, "
-                        "or convexity.NAME=VALUE for the convexity method's own parameters, e.g. "
-                        "--set convexity.thickness=none (repeatable)")
-
-
-# Options only the fuzzy method reads; a convexity run leaves them out of its parameters.
-_FUZZY_ONLY = ("mode", "graph", "n_neighbors", "base_size", "delta", "eta_convex", "eta_concave", "concavity",
-               "priority")
+    g.add_argument("--set", action="append", default=[], metavar="[METHOD.]NAME=VALUE", dest="options",
+                   help="an option of the method, e.g. --set convexity.tau=0.8 or --set tau=0.8; "
+                        "see the groups below (repeatable)")
+    for name, method in METHODS.items():
+        others = [f"{d['name']} ({d['allowed']}; default {d['default']}): {d['help']}"
+                  for d in method.options.describe() if not d["flag"]]
+        group = p.add_argument_group(f"options of --method {name}",
+                                     "set with --set NAME=VALUE: " + "; ".join(others) if others else None)
+        for d in method.options.describe():
+            if d["flag"]:
+                group.add_argument(d["flag"], dest=f"{name}.{d['name']}", default=argparse.SUPPRESS,
+                                   metavar="X", help=f"{d['help']}; {d['allowed']} (default: {d['default']})")
 
 
 def _method_kwargs(args: argparse.Namespace) -> dict:
-    kwargs = dict(
-        n_parts=args.parts,
-        max_depth=args.depth,
-        mode=args.mode,
-        graph=args.graph,
-        n_neighbors=args.neighbors,
-        base_size=args.base_size,
-        boundary=args.boundary,
-        delta=args.delta,
-        eta_convex=args.eta_convex,
-        eta_concave=args.eta_concave,
-        concavity=args.concavity,
-        priority=args.priority,
-        smooth_normals=args.smooth_normals,
-        random_state=args.seed,
-        method=args.method,
-    )
-    if args.method == "convexity":
-        for name in _FUZZY_ONLY:
-            del kwargs[name]
-    kwargs.update(_parse_options(args.options))
-    return kwargs
+    """Keywords of :func:`pointparts.decompose` from the parsed command line."""
+    from ._decompose import METHODS
+
+    chosen = METHODS[args.method].options
+    given: dict[str, str] = {}
+    for key, text in vars(args).items():
+        method, dot, name = key.partition(".")
+        if dot and method in METHODS:
+            if method != args.method:
+                flag = next(d["flag"] for d in METHODS[method].options.describe() if d["name"] == name)
+                msg = f"{flag} is an option of --method {method}, not of --method {args.method}"
+                raise InvalidInputError(msg)
+            given[name] = text
+    for item in args.options:
+        key, sep, text = item.partition("=")
+        key = key.strip().replace("-", "_")
+        if not sep or not key:
+            msg = f"--set takes [METHOD.]NAME=VALUE, got {item!r}"
+            raise InvalidInputError(msg)
+        method, dot, name = key.rpartition(".")
+        if dot and method not in METHODS:
+            msg = f"--set {key}: unknown method {method!r}; methods: {', '.join(METHODS)}"
+            raise InvalidInputError(msg)
+        if dot:
+            METHODS[method].options.parse(name, text)  # refuses an option the named method does not have
+        else:
+            owners = [m for m, reg in METHODS.items()
+                      if name in reg.options.field_names() or name in reg.options.renamed]
+            method = args.method if args.method in owners or not owners else owners[0]
+        if method != args.method:
+            msg = f"--set {key}: {name!r} is an option of --method {method}, not of --method {args.method}"
+            raise InvalidInputError(msg)
+        given[name] = text
+    values = {name: chosen.parse(name, text) for name, text in given.items()}
+    fallback = None if args.fallback.strip().lower() == "none" else args.fallback
+    if fallback is not None and fallback not in METHODS:
+        msg = f"--fallback must be one of {', '.join(METHODS)} or none, got {args.fallback!r}"
+        raise InvalidInputError(msg)
+    return dict(method=chosen().replace(**values), n_parts=getattr(args, "parts", None), max_depth=args.depth,
+                boundary=args.boundary, smooth_normals=args.smooth_normals, fallback=fallback,
+                random_state=args.seed)
 
 
 def build_parser() -> argparse.ArgumentParser:
@@ -204,11 +214,11 @@ def _write_views(result, points, png: Path | None, html: Path | None, *, overwri
             continue
         try:
             if kind == "picture":
-                from .render import save_png
+                from .viz import save_png
 
                 save_png(path, points, result, overwrite=overwrite, title=title)
             else:
-                from .viewer import write_html
+                from .viz import write_html
 
                 write_html(path, points, result, overwrite=overwrite, title=title)
         except MissingDependencyError as exc:
@@ -238,8 +248,8 @@ def _parse_level(text: str) -> str | int:
 
 
 def _run_render(args: argparse.Namespace) -> int:
-    from .io import check_output_path
-    from .render import load_result, save_png
+    from .io import check_output_path, load_result
+    from .viz import save_png
 
     check_output_path(args.output, overwrite=args.overwrite)
     options = dict(levels=_parse_level(args.level), views=[v.strip() for v in args.views.split(",")],
@@ -253,9 +263,8 @@ def _run_render(args: argparse.Namespace) -> int:
 
 
 def _run_view(args: argparse.Namespace) -> int:
-    from .io import check_output_path
-    from .render import load_result
-    from .viewer import write_html
+    from .io import check_output_path, load_result
+    from .viz import write_html
 
     check_output_path(args.output, overwrite=args.overwrite)
     points, tree = load_result(args.result, tree=args.tree)
@@ -289,7 +298,7 @@ def _decompose_file(args: argparse.Namespace, source: Path, outputs: dict[str, P
     if outputs.get("face_labels") is not None and data.faces is None:
         msg = f"{source}: --face-labels needs a mesh input (.off, .obj, .stl or a PLY with faces)"
         raise InvalidInputError(msg)
-    from .decompose import decompose
+    from ._decompose import decompose
 
     result = decompose(data.points, data.normals, progress=not args.quiet, **_method_kwargs(args))
     seconds = time.perf_counter() - start
@@ -346,51 +355,13 @@ def _run_demo(args: argparse.Namespace) -> int:
     return 0
 
 
-def _parse_options(items: Sequence[str]) -> dict:
-    """``NAME=VALUE`` strings to keyword arguments (ints, floats, true/false/none, else text)."""
-    from .decompose import decompose
-
-    known = set(inspect.signature(decompose).parameters) - {"points", "normals", "progress",
-                                                             "convexity_options"}
-    out: dict = {}
-    for item in items:
-        name, sep, text = item.partition("=")
-        if not sep or not name.strip():
-            msg = f"--set takes NAME=VALUE, got {item!r}"
-            raise InvalidInputError(msg)
-        value: object = text
-        low = text.strip().lower()
-        if low in ("true", "false", "none"):
-            value = {"true": True, "false": False, "none": None}[low]
-        else:
-            for kind in (int, float):
-                try:
-                    value = kind(text)
-                    break
-                except ValueError:
-                    continue
-        name = name.strip().replace("-", "_")
-        group, dot, key = name.partition(".")
-        if dot and group == "convexity" and key:
-            out.setdefault("convexity_options", {})[key] = value
-        elif dot:
-            msg = f"--set: {name!r} is not NAME or convexity.NAME"
-            raise InvalidInputError(msg)
-        elif name not in known:
-            msg = f"--set: unknown option {name!r}; known: {', '.join(sorted(known))}"
-            raise InvalidInputError(msg)
-        else:
-            out[name] = value
-    return out
-
-
 def _run_benchmark(args: argparse.Namespace) -> int:
     from rich.console import Console
 
-    from .benchmark import run_benchmark
+    from .evaluation.psb import run_benchmark
 
     options = _method_kwargs(args)
-    options.pop("n_parts")
+    options.pop("n_parts", None)
     seed = options.pop("random_state")
     if args.report is not None and not args.overwrite:
         for name in ("models.csv", "report.md"):

@@ -6,6 +6,7 @@ __all__ = [
     "PointpartsError",
     "InvalidInputError",
     "FileFormatError",
+    "NotClosedError",
     "NotFittedError",
     "MissingDependencyError",
     "PointpartsWarning",
@@ -22,6 +23,10 @@ class InvalidInputError(PointpartsError, ValueError):
 
 class FileFormatError(PointpartsError, ValueError):
     """A file is malformed, truncated or of an unsupported kind."""
+
+
+class NotClosedError(InvalidInputError):
+    """The cloud does not enclose a volume, so a method that needs an inside does not apply."""
 
 
 class NotFittedError(PointpartsError, ValueError, AttributeError):

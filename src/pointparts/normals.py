@@ -1,4 +1,4 @@
-"""Normals: PCA estimation and consistent outward orientation (ALGORITHM §1)."""
+"""Normals: PCA estimation and consistent outward orientation (docs/ALGORITHM.md §1)."""
 
 from __future__ import annotations
 

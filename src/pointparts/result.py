@@ -8,9 +8,10 @@ from typing import Any
 
 import numpy as np
 
+from ._validation import check_labels
 from .errors import InvalidInputError
 
-__all__ = ["PartTree", "Decomposition", "relabel_sequential"]
+__all__ = ["Decomposition", "PartTree", "relabel_sequential", "subtree_sizes", "tree_from_levels"]
 
 _HUE_DECAY = 0.7  # how much closer to its parent's hue a child's is at every level
 TREE_FORMAT = "pointparts-tree"
@@ -257,7 +258,9 @@ class Decomposition:
     normals : (n, 3) float64
         The normals used (given or estimated, outward).
     params : dict
-        The options of the run.
+        The options of the run, flat; ``params["method"]`` names the method that ran.
+    options : MethodOptions or None
+        The options object of the method that ran (``ConvexityOptions``, ``FuzzyOptions``).
     """
 
     labels: np.ndarray
@@ -268,6 +271,7 @@ class Decomposition:
     patch: np.ndarray
     normals: np.ndarray
     params: dict[str, Any] = field(default_factory=dict)
+    options: Any = None
 
     @property
     def n_parts(self) -> int:
@@ -286,3 +290,112 @@ class Decomposition:
     def level_labels(self) -> np.ndarray:
         """Labels of every level, (max_depth + 1, n) int64; row d is level d."""
         return np.stack([self.labels_at_depth(d) for d in range(self.max_depth + 1)])
+
+    def carried_to(self, points: np.ndarray, normals: np.ndarray, keep: np.ndarray) -> Decomposition:
+        """This decomposition of ``points[keep]`` carried to every point (n, 3) by its nearest kept point."""
+        from scipy.spatial import cKDTree
+
+        nearest = cKDTree(points[keep]).query(points)[1]
+        tree = self.tree
+        point_node = tree.point_node[nearest]
+        full = PartTree(parent=tree.parent, depth=tree.depth, size=subtree_sizes(tree.parent, point_node),
+                        representative=keep[tree.representative], weight=tree.weight, point_node=point_node)
+        membership = None if self.membership is None else self.membership[nearest]
+        return Decomposition(labels=relabel_sequential(point_node), tree=full, membership=membership,
+                             boundary_mask=self.boundary_mask[nearest], base_indices=keep[self.base_indices],
+                             patch=self.patch[nearest], normals=normals, params=self.params,
+                             options=self.options)
+
+
+def tree_from_levels(levels: Any) -> PartTree:
+    """Rebuild a part tree from the labels of every hierarchy level.
+
+    Parameters
+    ----------
+    levels : (n_levels, n) int
+        Row d holds the labels at level d (as written in the ``level_<d>`` columns of a
+        result PLY, or by :meth:`Decomposition.level_labels`); row 0 may be omitted when
+        every point is in one part. Levels must nest: the points of a level-d part all lie
+        in one level-(d-1) part. A part whose points are the same at the next level is not
+        split again (it stays a leaf), as in :meth:`PartTree.nodes_at_depth`.
+
+    Returns
+    -------
+    PartTree
+        Nodes in level order, children in order of their first point. ``representative``
+        is the first point of each part and ``weight`` is NaN (neither is in the labels).
+
+    Raises
+    ------
+    InvalidInputError
+        If ``levels`` is not a 2-D integer array with at least one point, or the levels do
+        not nest.
+
+    Examples
+    --------
+    >>> tree = tree_from_levels([[0, 0, 0, 0], [0, 0, 1, 1], [0, 0, 1, 2]])
+    >>> tree.parent.tolist(), tree.depth.tolist(), tree.size.tolist()
+    ([-1, 0, 0, 2, 2], [0, 1, 1, 2, 2], [4, 2, 2, 1, 1])
+    >>> tree.labels_at_depth(2).tolist()
+    [0, 0, 1, 2]
+    """
+    arr = np.asarray(levels)
+    if arr.ndim != 2 or arr.shape[1] == 0:
+        msg = f"levels must have shape (n_levels, n) with n >= 1, got {arr.shape}"
+        raise InvalidInputError(msg)
+    rows = [check_labels(row, arr.shape[1], name=f"levels[{d}]") for d, row in enumerate(arr)]
+    if np.unique(rows[0]).size > 1:
+        rows.insert(0, np.zeros(arr.shape[1], dtype=np.int64))
+    n = arr.shape[1]
+    parent, depth, size, rep = [-1], [0], [n], [0]
+    node = np.zeros(n, dtype=np.int64)  # current node of every point
+    for d, row in enumerate(rows[1:], start=1):
+        # Group the points by (current node, label at this level), in order of first point.
+        pairs = np.stack([node, row], axis=1)
+        _, first, inverse = np.unique(pairs, axis=0, return_index=True, return_inverse=True)
+        inverse = inverse.ravel()
+        _, label_first, label_inverse = np.unique(row, return_index=True, return_inverse=True)
+        # Nesting: each label of this level must occur under one node only.
+        owners = np.unique(np.stack([label_inverse.ravel(), node], axis=1), axis=0)
+        if len(owners) != len(label_first):
+            split = owners[np.flatnonzero(np.diff(owners[:, 0]) == 0)[0], 0]
+            msg = (f"levels do not nest: label {row[label_first[split]]} of level {d} spans "
+                   f"several parts of level {d - 1}")
+            raise InvalidInputError(msg)
+        n_groups_of = np.bincount(node[first], minlength=len(parent))
+        new_node = node.copy()
+        for g in np.argsort(first, kind="stable"):
+            owner = int(node[first[g]])
+            if n_groups_of[owner] == 1:
+                continue  # not split at this level: the part stays a leaf
+            members = inverse == g
+            parent.append(owner)
+            depth.append(d)
+            size.append(int(members.sum()))
+            rep.append(int(first[g]))
+            new_node[members] = len(parent) - 1
+        node = new_node
+    return PartTree(
+        parent=np.array(parent, dtype=np.int64),
+        depth=np.array(depth, dtype=np.int64),
+        size=np.array(size, dtype=np.int64),
+        representative=np.array(rep, dtype=np.int64),
+        weight=np.full(len(parent), np.nan),
+        point_node=node,
+    )
+
+
+def subtree_sizes(parent: np.ndarray, point_node: np.ndarray) -> np.ndarray:
+    """Points under every node (n_nodes,) int64: leaves counted, then summed up the tree.
+
+    ``parent`` (n_nodes,) must list children after their parents, as :class:`PartTree` does.
+
+    Examples
+    --------
+    >>> subtree_sizes(np.array([-1, 0, 0]), np.array([1, 1, 2])).tolist()
+    [3, 2, 1]
+    """
+    size = np.bincount(point_node, minlength=len(parent)).astype(np.int64)
+    for node in range(len(parent) - 1, 0, -1):
+        size[parent[node]] += size[node]
+    return size

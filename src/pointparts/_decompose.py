@@ -1,0 +1,315 @@
+"""The front: ``decompose()`` and the estimator ``PartDecomposer``.
+
+It validates the input once, moves it to the unit frame, gives it normals (given, estimated
+or smoothed), runs the method the registry names, and falls back to another when the method
+does not apply (:class:`NotClosedError`). Everything a method reads of its own is in its
+options object (:class:`ConvexityOptions`, :class:`FuzzyOptions`).
+"""
+
+from __future__ import annotations
+
+import logging
+import time
+import warnings
+from collections.abc import Callable, Iterator
+from contextlib import contextmanager
+from dataclasses import replace
+from typing import Any
+
+import numpy as np
+
+from . import convexity as _convexity  # noqa: F401  (registers the method)
+from . import fuzzy as _fuzzy  # noqa: F401  (registers the method)
+from ._options import METHODS, MethodOptions, resolve_method
+from ._validation import (
+    MIN_POINTS,
+    check_int,
+    check_normals,
+    check_option,
+    check_points,
+    check_random_state,
+    unit_frame,
+)
+from .errors import InvalidInputError, NotClosedError, NotFittedError, PointpartsWarning
+from .normals import estimate_normals
+from .normals import smooth_normals as _smooth_normals
+from .result import Decomposition
+
+__all__ = ["MIN_POINTS", "PartDecomposer", "decompose"]
+
+log = logging.getLogger(__name__)
+
+_COMMON = ("n_parts", "max_depth", "boundary", "smooth_normals", "fallback", "random_state", "n_jobs",
+           "progress")
+"""Keywords of decompose() besides the points, normals and method: read by every method."""
+
+
+@contextmanager
+def _stages(enabled: bool) -> Iterator[Callable[[str], Any]]:
+    """Yield ``stage(name)``, a context manager that logs (and shows, if enabled) a stage's time."""
+    progress = None
+    if enabled:
+        from rich.console import Console
+        from rich.progress import Progress, SpinnerColumn, TextColumn, TimeElapsedColumn
+
+        progress = Progress(SpinnerColumn(), TextColumn("{task.description}"), TimeElapsedColumn(),
+                            console=Console(stderr=True), transient=True)
+        progress.start()
+
+    @contextmanager
+    def stage(name: str) -> Iterator[None]:
+        task = progress.add_task(name, total=None) if progress is not None else None
+        start = time.perf_counter()
+        yield
+        log.debug("%s: %.3f s", name, time.perf_counter() - start)
+        if progress is not None:
+            progress.remove_task(task)
+
+    try:
+        yield stage
+    finally:
+        if progress is not None:
+            progress.stop()
+
+
+def decompose(
+    points: Any,
+    normals: Any = None,
+    *,
+    method: str | MethodOptions = "convexity",
+    n_parts: int | None = None,
+    max_depth: int | None = None,
+    boundary: str = "mincut",
+    smooth_normals: bool = False,
+    fallback: str | MethodOptions | None = "fuzzy",
+    random_state: int | np.random.Generator | None = 0,
+    n_jobs: int | None = -1,
+    progress: bool = False,
+    **deprecated: Any,
+) -> Decomposition:
+    """Decompose a point-sampled object into a hierarchy of parts.
+
+    Parameters
+    ----------
+    points : (n, 3) array-like
+        Point positions (any float dtype); n >= 10.
+    normals : (n, 3) array-like, optional
+        Outward normals; estimated from the points (PCA, oriented by a spanning tree) when omitted.
+    method : {"convexity", "fuzzy"} or options object, default="convexity"
+        A registered method by name, with its default options, or its options object
+        (``ConvexityOptions(tau=0.8)``, ``FuzzyOptions(delta=0.1)``). "convexity": parts by
+        weak convexity, creases and thickness (docs/CONVEXITY.md); "fuzzy": the paper's
+        hierarchical fuzzy clustering and cuts.
+    n_parts : int, optional
+        Exact number of final parts; by default chosen by the method.
+    max_depth : int, optional
+        Deepest hierarchy level; the fuzzy method's default is 8 with automatic parts and
+        unlimited with ``n_parts``; the convexity method's is unlimited (None or 0).
+    boundary : {"mincut", "argmax"}, default="mincut"
+        Boundaries between parts by minimum cut (PyMaxflow), or the most likely part.
+    smooth_normals : bool, default=False
+        With given normals, use the PCA normals of the cloud instead, signed like the given
+        ones (smooths a coarse mesh's facet normals; see ``normals.smooth_normals``).
+    fallback : method name, options object or None, default="fuzzy"
+        The method to run when ``method`` does not apply (the convexity method on a cloud that
+        encloses no volume), with a warning; None raises :class:`NotClosedError` instead.
+    random_state : int, Generator or None, default=0
+        Seed of the random steps (the convexity method's subset, grid probes and k-means).
+    n_jobs : int or None, default=-1
+        Processes for the fuzzy method's all-pairs shortest paths (-1: one per core; Linux
+        only, see ``geodesic_distances``). Results do not depend on it.
+    progress : bool, default=False
+        Show progress of the stages on stderr.
+    **deprecated
+        The fuzzy method's options as keywords (``delta=0.1``) and ``convexity_options``
+        (a dict) still work until 0.3, with a DeprecationWarning: pass an options object.
+
+    Returns
+    -------
+    Decomposition
+        ``params`` records the options of the run and ``params["method"]`` the method that
+        ran; ``options`` is its options object.
+
+    Raises
+    ------
+    InvalidInputError
+        On malformed points, normals or options.
+    NotClosedError
+        When the method does not apply and ``fallback`` is None.
+
+    Warns
+    -----
+    PointpartsWarning
+        When ``n_parts`` cannot be reached, or when the method falls back.
+
+    See Also
+    --------
+    PartDecomposer : the same as an estimator object.
+    pointparts.convexity.convexity_decomposition, pointparts.fuzzy.fuzzy_decomposition
+
+    Examples
+    --------
+    >>> from pointparts.datasets import dumbbell
+    >>> shape = dumbbell(2000, random_state=0)
+    >>> result = decompose(shape.points, shape.normals)
+    >>> result.n_parts, result.labels.shape, result.params["method"]
+    (3, (2000,), 'convexity')
+    """
+    points = check_points(points, min_points=MIN_POINTS)
+    normals_given = normals is not None
+    if normals_given:
+        normals = check_normals(normals, len(points))
+    options = resolve_method(method)
+    fallback_options = None if fallback is None else resolve_method(fallback, name="fallback")
+    if deprecated:
+        options, fallback_options = _apply_deprecated(deprecated, options, fallback_options)
+    n_parts = check_int(n_parts, name="n_parts", minimum=1, allow_none=True)
+    max_depth = check_int(max_depth, name="max_depth", minimum=0, allow_none=True)
+    boundary = check_option(boundary, ("mincut", "argmax"), name="boundary")
+    if not isinstance(smooth_normals, (bool, np.bool_)):
+        msg = f"smooth_normals must be true or false, got {smooth_normals!r}"
+        raise InvalidInputError(msg)
+    rng = check_random_state(random_state)
+    if check_int(n_jobs, name="n_jobs", allow_none=True) == 0:
+        msg = "n_jobs must be a positive number of processes, -1 (all cores) or None, got 0"
+        raise InvalidInputError(msg)
+    common = dict(n_parts=n_parts, max_depth=max_depth, boundary=boundary, rng=rng, n_jobs=n_jobs)
+    local, _, _ = unit_frame(points)
+
+    with _stages(progress) as stage:
+        if normals is None:
+            with stage("estimating normals"):
+                normals = estimate_normals(local)
+        elif smooth_normals:
+            with stage("smoothing normals"):
+                normals = _smooth_normals(local, normals)
+        ran, fell_back_from = options, None
+        try:
+            result = METHODS[options.method].run(local, normals, options, stage=stage, **common)
+        except NotClosedError as exc:
+            if fallback_options is None:
+                raise
+            warnings.warn(f"method={options.method!r}: {exc}; using method={fallback_options.method!r}",
+                          PointpartsWarning, stacklevel=2)
+            ran, fell_back_from = fallback_options, options.method
+            result = METHODS[ran.method].run(local, normals, ran, stage=stage, **common)
+    params = {**result.params, "n_parts": n_parts, "max_depth": max_depth, "boundary": boundary,
+              "smooth_normals": bool(smooth_normals), "normals_given": normals_given,
+              "random_state": random_state if isinstance(random_state, (int, type(None))) else "Generator",
+              "method": ran.method, "fell_back_from": fell_back_from}
+    return replace(result, params=params, options=ran)
+
+
+def _apply_deprecated(keywords: dict[str, Any], options: MethodOptions,
+                      fallback: MethodOptions | None) -> tuple[MethodOptions, MethodOptions | None]:
+    """Fold the keywords of pointparts < 0.2 into the options objects, with a DeprecationWarning."""
+    keywords = dict(keywords)
+    fuzzy_names = set(METHODS["fuzzy"].options.field_names())
+    unknown = sorted(set(keywords) - fuzzy_names - {"convexity_options"})
+    if unknown:
+        msg = f"decompose() got an unexpected keyword argument {unknown[0]!r}"
+        raise TypeError(msg)
+    warnings.warn("passing method options to decompose() as keywords is deprecated and goes in 0.3: "
+                  "pass method=FuzzyOptions(...) or ConvexityOptions(...)", DeprecationWarning, stacklevel=3)
+    convexity_changes = keywords.pop("convexity_options", None)
+    if convexity_changes is not None:
+        if not isinstance(convexity_changes, dict):
+            msg = f"convexity_options must be a dict, got {type(convexity_changes).__name__}"
+            raise InvalidInputError(msg)
+        if options.method != "convexity":
+            msg = f"convexity_options given with method={options.method!r}"
+            raise InvalidInputError(msg)
+        options = options.replace(**convexity_changes)
+    if keywords:
+        if options.method == "fuzzy":
+            options = options.replace(**keywords)
+        elif fallback is not None and fallback.method == "fuzzy":
+            fallback = fallback.replace(**keywords)
+    return options, fallback
+
+
+class PartDecomposer:
+    """Estimator interface to :func:`decompose` (the same parameters, stored unchanged).
+
+    The method's own options are nested parameters, as in scikit-learn:
+    ``get_params()["method__tau"]``, ``set_params(method__tau=0.8)``, and a grid search over
+    ``{"method__tau": [0.8, 0.9]}``.
+
+    Attributes
+    ----------
+    labels_ : (n,) int64
+        Final labels, after :meth:`fit`.
+    hierarchy_ : PartTree
+    result_ : Decomposition
+
+    Examples
+    --------
+    >>> from pointparts.datasets import dumbbell
+    >>> shape = dumbbell(2000, random_state=0)
+    >>> int(PartDecomposer(n_parts=2).fit_predict(shape.points, shape.normals).max())
+    1
+    >>> PartDecomposer().set_params(method__tau=0.8).get_params()["method__tau"]
+    0.8
+    """
+
+    def __init__(self, n_parts: int | None = None, *, method: str | MethodOptions = "convexity",
+                 max_depth: int | None = None, boundary: str = "mincut", smooth_normals: bool = False,
+                 fallback: str | MethodOptions | None = "fuzzy", random_state: int | None = 0,
+                 n_jobs: int | None = -1, progress: bool = False, **deprecated: Any) -> None:
+        if deprecated:
+            method, fallback = _apply_deprecated(deprecated, resolve_method(method),
+                                                 None if fallback is None else resolve_method(fallback))
+        self.n_parts = n_parts
+        self.method = method
+        self.max_depth = max_depth
+        self.boundary = boundary
+        self.smooth_normals = smooth_normals
+        self.fallback = fallback
+        self.random_state = random_state
+        self.n_jobs = n_jobs
+        self.progress = progress
+
+    def get_params(self, deep: bool = True) -> dict[str, Any]:
+        """The constructor's parameters; with ``deep``, also ``method__<option>`` for each option."""
+        params = {"n_parts": self.n_parts, "method": self.method}
+        params.update({name: getattr(self, name) for name in _COMMON if name != "n_parts"})
+        if deep:
+            for name, value in resolve_method(self.method).get_params().items():
+                params[f"method__{name}"] = value
+        return params
+
+    def set_params(self, **params: Any) -> PartDecomposer:
+        """Set parameters (``method__tau=0.8`` changes one option of the method); return self."""
+        nested = {k.partition("__")[2]: v for k, v in params.items() if k.startswith("method__")}
+        for name, value in params.items():
+            if name.startswith("method__"):
+                continue
+            if name not in ("method", *_COMMON):
+                msg = f"PartDecomposer has no parameter {name!r}"
+                raise InvalidInputError(msg)
+            setattr(self, name, value)
+        if nested:
+            self.method = resolve_method(self.method).replace(**nested)
+        return self
+
+    def __repr__(self) -> str:
+        defaults = PartDecomposer().get_params(deep=False)
+        changed = {k: v for k, v in self.get_params(deep=False).items() if v != defaults[k]}
+        return "PartDecomposer(" + ", ".join(f"{k}={v!r}" for k, v in changed.items()) + ")"
+
+    def fit(self, points: Any, normals: Any = None) -> PartDecomposer:
+        """Decompose ``points`` (n, 3) with optional ``normals`` (n, 3); return self."""
+        self.result_ = decompose(points, normals, **self.get_params(deep=False))
+        self.labels_ = self.result_.labels
+        self.hierarchy_ = self.result_.tree
+        return self
+
+    def fit_predict(self, points: Any, normals: Any = None) -> np.ndarray:
+        """Fit and return the labels (n,) int64."""
+        return self.fit(points, normals).labels_
+
+    def __getattr__(self, name: str) -> Any:
+        if name in ("labels_", "hierarchy_", "result_"):
+            msg = f"this PartDecomposer is not fitted yet: call fit() before using {name}"
+            raise NotFittedError(msg)
+        raise AttributeError(name)

@@ -1,0 +1,38 @@
+"""``method="convexity"``: parts by weak convexity, joined with the paper's concave-crease cue.
+
+A part is *weakly convex* when most pairs of its surface samples see each other through the
+inside of the object (Asafi, Goren and Cohen-Or 2013; van Kaick et al. 2014 on oriented
+clouds). The method:
+
+1. an occupancy grid of the cloud from its winding numbers (:mod:`pointparts.convexity.inside`);
+2. farthest-point samples and their visibility matrix (:mod:`pointparts.convexity.visibility`);
+3. an over-segmentation of the samples by spectral clustering of visibility times a kernel of
+   the paper's geodesic-plus-angular distance (:func:`over_segment`);
+4. greedy merging of adjacent pieces, best first, while the union stays weakly convex (visible
+   pairs ≥ τ), no concave crease separates them (mean angular distance along their boundary
+   ≤ κ) and they are about as thick (inner radius within a factor of 2)
+   (:func:`merge_pieces`, :class:`MergeRule`); the merge order, read backwards, is the tree;
+5. every point takes the label of its geodesically nearest sample, and the boundaries between
+   final parts are placed by a minimum cut in a band around them
+   (:func:`pointparts.graph.refine_boundaries`), cheap along concave edges.
+
+A cloud of more than ``max_points`` points is decomposed on a random subset of that many, and
+every other point takes the label of its nearest subset point. Convexity is undefined for a
+cloud that does not enclose a volume (one scan from one side): the method raises
+:class:`pointparts.errors.NotClosedError`, and :func:`pointparts.decompose` falls back to its
+``fallback`` method.
+"""
+
+from __future__ import annotations
+
+from .._options import Method, register_method
+from ._pipeline import ConvexityOptions, convexity_decomposition, run
+from .inside import OccupancyGrid, occupancy_grid
+from .merge import MergeRule, MergeTree, merge_pieces, over_segment
+from .visibility import farthest_point_samples, visibility_matrix
+
+__all__ = ["ConvexityOptions", "MergeRule", "MergeTree", "OccupancyGrid", "convexity_decomposition",
+           "farthest_point_samples", "merge_pieces", "occupancy_grid", "over_segment", "visibility_matrix"]
+
+register_method(Method(name="convexity", options=ConvexityOptions, run=run,
+                       summary="parts by weak convexity (lines of sight), concave creases and thickness"))

@@ -1,0 +1,347 @@
+"""The convexity method's options and its pipeline, stage by stage (see the package docstring)."""
+
+from __future__ import annotations
+
+import logging
+import warnings
+from collections.abc import Callable
+from contextlib import nullcontext
+from dataclasses import asdict, dataclass
+from typing import Any
+
+import numpy as np
+from scipy.sparse import csr_array
+from scipy.sparse.csgraph import dijkstra
+from scipy.spatial import cKDTree
+
+from .._options import Interval, MethodOptions, OneOf, option
+from .._validation import (
+    MIN_POINTS,
+    check_int,
+    check_normals,
+    check_option,
+    check_points,
+    check_random_state,
+    unit_frame,
+)
+from ..errors import NotClosedError, PointpartsWarning
+from ..graph.boundary import refine_boundaries
+from ..graph.distance import edge_distances
+from ..graph.geodesic import geodesic_distances
+from ..graph.neighborhood import knn_graph, symmetrize
+from ..result import Decomposition, PartTree, relabel_sequential, subtree_sizes
+from ..sampling import random_subset
+from .inside import OccupancyGrid, occupancy_grid
+from .merge import MergeRule, MergeTree, limit_depth, members, merge_pieces, over_segment, tree_from_merges
+from .visibility import farthest_point_samples, visibility_matrix
+
+__all__ = ["ConvexityOptions", "convexity_decomposition"]
+
+log = logging.getLogger(__name__)
+
+_GRAPH_NEIGHBOURS = 8
+"""Neighbours per sample, and per point, in the graphs the method builds."""
+
+_BAND_NEIGHBOURS = 32
+"""Neighbours per point that decide whether it lies on a boundary between parts."""
+
+
+@dataclass(frozen=True)
+class ConvexityOptions(MethodOptions):
+    """Options of ``method="convexity"`` (weak convexity + creases + thickness).
+
+    The paper symbols of the criteria: τ (``tau``), κ (``kappa``), σ (``sigma``); the
+    over-segmentation's distance weighs its geodesic term by ``geodesic_weight`` (the role of
+    the paper's δ, with its own value). Names before 0.2: ``smooth`` (now ``crease_free``),
+    ``thickness`` (``thickness_ratio``), ``smooth_thickness`` (``crease_free_thickness_ratio``),
+    ``delta`` (``geodesic_weight``).
+    """
+
+    method = "convexity"
+    renamed = {"smooth": "crease_free", "thickness": "thickness_ratio",
+               "smooth_thickness": "crease_free_thickness_ratio", "delta": "geodesic_weight"}
+
+    n_samples: int = option(1000, Interval(int, 10), "farthest-point samples whose visibility is computed")
+    resolution: int = option(128, Interval(int, 4), "cells along the longest side of the occupancy grid")
+    n_pieces: int = option(24, Interval(int, 1), "pieces of the over-segmentation (at least n_parts + 4)")
+    tau: float = option(0.9, Interval(float, 0.0, 1.0), "weak-convexity threshold of a merge (visible pairs)",
+                        symbol="τ")
+    kappa: float = option(0.2, Interval(float, 0.0),
+                          "largest mean concave angular distance along a boundary a merge may cross",
+                          symbol="κ")
+    crease_free: float = option(0.02, Interval(float, 0.0),
+                                "boundaries whose mean concave angular distance is below this merge even "
+                                "when their union is not weakly convex (two sides of a wall)")
+    measure: str = option("cross", OneOf(("cross", "union")),
+                          "visible pairs between the two parts, or within their union")
+    thickness_ratio: float | None = option(2.0, Interval(float, 1.0, allow_none=True),
+                                           "largest ratio of inner radii a merge may join; none: no "
+                                           "thickness cue")
+    crease_free_thickness_ratio: float | None = option(
+        1.5, Interval(float, 1.0, allow_none=True),
+        "the same for the crease-free merges (two sides of one wall are equally thick); "
+        "none: thickness_ratio")
+    sigma: float = option(0.5, Interval(float, 1e-9), "width of the over-segmentation's distance kernel, a "
+                          "fraction of the mean distance", symbol="σ")
+    geodesic_weight: float = option(0.5, Interval(float, 0.0, 1.0),
+                                    "weight of the geodesic term in the over-segmentation's distance")
+    max_points: int = option(50_000, Interval(int, MIN_POINTS),
+                             "a larger cloud is decomposed on a random subset of this many points")
+
+    @property
+    def merge_rule(self) -> MergeRule:
+        """The merge criteria of these options."""
+        return MergeRule(tau=self.tau, kappa=self.kappa, crease_free=self.crease_free, measure=self.measure,
+                         thickness_ratio=self.thickness_ratio,
+                         crease_free_thickness_ratio=self.crease_free_thickness_ratio)
+
+
+def convexity_decomposition(
+    points: Any,
+    normals: Any,
+    options: ConvexityOptions | None = None,
+    *,
+    n_parts: int | None = None,
+    max_depth: int | None = None,
+    boundary: str = "mincut",
+    random_state: int | np.random.Generator | None = 0,
+    **changes: Any,
+) -> Decomposition:
+    """Decompose an oriented, closed cloud into weakly convex parts; see :mod:`pointparts.convexity`.
+
+    Parameters
+    ----------
+    points : (n, 3) array-like
+    normals : (n, 3) array-like
+        Outward unit normals.
+    options : ConvexityOptions, optional
+        The method's options; ``ConvexityOptions()`` by default.
+    n_parts : int, optional
+        Exact number of parts; by default the merge criterion decides.
+    max_depth : int, optional
+        Deepest level of the part tree (the binary merge tree is flattened below it: the parts
+        under a node at this depth become its children). None or 0: no limit.
+    boundary : {"mincut", "argmax"}, default="mincut"
+        Min-cut boundaries between the final parts, or the nearest sample's label.
+    random_state : int, Generator or None, default=0
+        Seed of the random subset, the grid's probes and the over-segmentation's k-means.
+    **changes
+        Options to change, by name (``n_samples=500``), applied to ``options``.
+
+    Returns
+    -------
+    Decomposition
+
+    Raises
+    ------
+    NotClosedError
+        When the cloud does not enclose a volume (convexity undefined).
+    InvalidInputError
+        On malformed points, normals or options.
+
+    References
+    ----------
+    .. [1] S. Asafi, A. Goren, D. Cohen-Or, "Weak convex decomposition by lines-of-sight",
+       Computer Graphics Forum 32(5), 2013.
+    .. [2] O. van Kaick, N. Fish, Y. Kleiman, S. Asafi, D. Cohen-Or, "Shape segmentation by
+       approximate convexity analysis", ACM Transactions on Graphics 34(1), 2014.
+    .. [3] H. Laga, H. Takahashi, S. Saito, M. Nakajima, "A multiscale decomposition of
+       point-sampled 3D objects", IPSJ SIG Technical Report 2005-CG-119, 2005.
+
+    Examples
+    --------
+    >>> from pointparts.datasets import dumbbell
+    >>> shape = dumbbell(4000, random_state=0)
+    >>> result = convexity_decomposition(shape.points, shape.normals, n_samples=500, resolution=64)
+    >>> result.n_parts
+    3
+    """
+    points = check_points(points, min_points=MIN_POINTS)
+    normals = check_normals(normals, len(points))
+    options = (options or ConvexityOptions()).replace(**changes)
+    n_parts = check_int(n_parts, name="n_parts", minimum=1, allow_none=True)
+    max_depth = check_int(max_depth, name="max_depth", minimum=0, allow_none=True)
+    boundary = check_option(boundary, ("mincut", "argmax"), name="boundary")
+    rng = check_random_state(random_state)
+    local, _, _ = unit_frame(points)
+    return run(local, normals, options, n_parts=n_parts, max_depth=max_depth, boundary=boundary, rng=rng)
+
+
+def run(points: np.ndarray, normals: np.ndarray, options: ConvexityOptions, *, n_parts: int | None,
+        max_depth: int | None, boundary: str, rng: np.random.Generator, n_jobs: int | None = None,
+        stage: Callable[[str], Any] | None = None) -> Decomposition:
+    """The method on valid input in the unit frame (the registry's entry; see :class:`pointparts.Method`)."""
+    stage = stage or (lambda name: nullcontext())
+    all_points, all_normals, keep = points, normals, None
+    if len(points) > options.max_points:
+        keep = random_subset(points, options.max_points, rng)
+        points, normals = points[keep], normals[keep]
+    with stage("occupancy grid"):
+        grid = occupancy_grid(points, normals, resolution=options.resolution, random_state=rng)
+    if not grid.closed:
+        msg = (f"the cloud does not enclose a volume (not closed, or normals not oriented; grid ambiguity "
+               f"{grid.ambiguity:.2f}), so convexity is undefined")
+        raise NotClosedError(msg)
+    with stage("lines of sight"):
+        samples = _Samples.build(points, normals, grid, options)
+    with stage("pieces and merges"):
+        pieces, merge, k = _pieces_and_merges(samples, grid, options, n_parts, rng)
+        tree_nodes = _part_tree(merge, int(pieces.max()) + 1, k, max_depth)
+    with stage("labels of every point"):
+        result = _label_points(points, normals, samples, pieces, merge, tree_nodes, boundary, options)
+    params = {**asdict(options), "n_parts": n_parts, "boundary": boundary, "n_auto": int(merge.n_auto),
+              "grid_ambiguity": float(grid.ambiguity)}
+    result = Decomposition(labels=result.labels, tree=result.tree, membership=result.membership,
+                           boundary_mask=result.boundary_mask, base_indices=result.base_indices,
+                           patch=result.patch, normals=result.normals, params=params)
+    return result if keep is None else result.carried_to(all_points, all_normals, keep)
+
+
+@dataclass(frozen=True)
+class _Samples:
+    """Farthest-point samples with their visibility, graph, distances and creases."""
+
+    index: np.ndarray  # (s,) into the points
+    points: np.ndarray  # (s, 3)
+    normals: np.ndarray  # (s, 3)
+    visibility: np.ndarray  # (s, s) bool
+    graph: csr_array  # (s, s) undirected k-NN graph
+    distances: np.ndarray  # (s, s) geodesic-plus-angular
+    crease: csr_array  # (s, s) angular distance on concave edges
+
+    @classmethod
+    def build(cls, points: np.ndarray, normals: np.ndarray, grid: OccupancyGrid,
+              options: ConvexityOptions) -> _Samples:
+        index = farthest_point_samples(points, min(options.n_samples, len(points)))
+        sp, sn = points[index], normals[index]
+        vis = visibility_matrix(grid, sp)
+        graph = symmetrize(knn_graph(sp, n_neighbors=_GRAPH_NEIGHBOURS))
+        edges = edge_distances(graph, sp, sn, delta=options.geodesic_weight)
+        dist = geodesic_distances(symmetrize(edges.weights))
+        crease = symmetrize(csr_array(edges.angular.multiply(edges.concave)))
+        return cls(index, sp, sn, vis, graph, dist, crease)
+
+
+def _pieces_and_merges(samples: _Samples, grid: OccupancyGrid, options: ConvexityOptions, n_parts: int | None,
+                       rng: np.random.Generator) -> tuple[np.ndarray, MergeTree, int]:
+    """Over-segment the samples and merge the pieces; return pieces, merge tree and the part count."""
+    s = len(samples.index)
+    n_pieces = min(max(options.n_pieces, (n_parts or 0) + 4), s)
+    pieces = over_segment(samples.visibility, samples.distances, samples.graph, n_pieces=n_pieces,
+                          sigma=options.sigma, random_state=rng)
+    p = int(pieces.max()) + 1
+    radius = None if options.thickness_ratio is None else grid.inner_radius(samples.points, samples.normals)
+    merge = merge_pieces(pieces, samples.visibility, samples.graph, samples.crease, options.merge_rule,
+                         radius=radius)
+    k = merge.n_auto if n_parts is None else n_parts
+    if k > p:
+        warnings.warn(f"n_parts={k} cannot be reached: the over-segmentation has {p} pieces",
+                      PointpartsWarning, stacklevel=4)
+        k = p
+    return pieces, merge, k
+
+
+def _part_tree(merge: MergeTree, p: int, k: int,
+               max_depth: int | None) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Parent, depth and merge-tree cluster of every node of the part tree with ``k`` leaves."""
+    parent, depth, cluster = tree_from_merges(merge, p, k)
+    if max_depth is not None and max_depth > 0 and depth.max() > max_depth:
+        parent, depth, cluster = limit_depth(parent, depth, cluster, max_depth)
+    return parent, depth, cluster
+
+
+def _label_points(points: np.ndarray, normals: np.ndarray, samples: _Samples, pieces: np.ndarray,
+                  merge: MergeTree, tree_nodes: tuple[np.ndarray, np.ndarray, np.ndarray], boundary: str,
+                  options: ConvexityOptions) -> Decomposition:
+    """Every point takes its geodesically nearest sample's part, then boundaries are cut."""
+    parent, depth, cluster = tree_nodes
+    p = int(pieces.max()) + 1
+    leaves = np.flatnonzero(~np.isin(np.arange(len(parent)), parent))
+    piece_leaf = np.zeros(p, dtype=np.int64)
+    for leaf in leaves:
+        piece_leaf[members(int(cluster[leaf]), merge.merges, p)] = leaf
+    sample_node = piece_leaf[pieces]
+
+    n, s = len(points), len(samples.index)
+    kd = cKDTree(points)
+    nd, ni = kd.query(points, k=min(_BAND_NEIGHBOURS, n - 1) + 1)
+    k = _GRAPH_NEIGHBOURS
+    rows = np.repeat(np.arange(n), k)
+    lengths = np.maximum(nd[:, 1:k + 1].ravel(), 1e-12)
+    point_graph = symmetrize(csr_array((lengths, (rows, ni[:, 1:k + 1].ravel())), shape=(n, n)))
+    _, _, source = dijkstra(point_graph, directed=False, indices=samples.index, min_only=True,
+                            return_predecessors=True)
+    lost = source < 0
+    if lost.any():
+        source[lost] = samples.index[cKDTree(samples.points).query(points[lost])[1]]
+    sample_of = np.full(n, -1, dtype=np.int64)
+    sample_of[samples.index] = np.arange(s)
+    patch = sample_of[source]
+    point_node = sample_node[patch]
+    band = np.zeros(n, dtype=bool)
+    if len(leaves) > 1 and boundary == "mincut":
+        point_node, band = _cut_boundaries(points, normals, point_graph, point_node, ni[:, 1:], leaves)
+
+    rep_sample = np.zeros(len(parent), dtype=np.int64)
+    weight = np.zeros(len(parent))
+    for node, c in enumerate(cluster):
+        inside = np.flatnonzero(np.isin(pieces, members(int(c), merge.merges, p)))
+        sub = samples.distances[np.ix_(inside, inside)]
+        spread = np.where(np.isfinite(sub), sub, 1e9).sum(axis=1)
+        rep_sample[node] = inside[int(np.argmin(spread))]
+        weight[node] = merge.convexity[c]
+    tree = PartTree(parent=parent, depth=depth, size=subtree_sizes(parent, point_node),
+                    representative=samples.index[rep_sample], weight=weight, point_node=point_node)
+    log.debug("convexity: %d samples, %d pieces, %d parts (automatic %d)", s, p, len(leaves), merge.n_auto)
+    first = _membership(tree, samples.distances, rep_sample, sample_node)
+    membership = None if first is None else first[patch]
+    return Decomposition(labels=relabel_sequential(point_node), tree=tree, membership=membership,
+                         boundary_mask=band, base_indices=samples.index, patch=patch, normals=normals)
+
+
+def _membership(tree: PartTree, dist: np.ndarray, rep_sample: np.ndarray,
+                sample_node: np.ndarray) -> np.ndarray | None:
+    """(s, k) membership of every sample in the k children of the first split, as the paper defines it.
+
+    P(i in c) is proportional to 1 / d(i, rep_c); a sample that reaches no representative
+    belongs wholly to its own child. None when the tree is a single part.
+    """
+    first = tree.children(0)
+    if not len(first):
+        return None
+    to_rep = dist[:, rep_sample[first]].astype(np.float64)
+    closeness = np.where(np.isfinite(to_rep), 1.0 / np.maximum(to_rep, 1e-12), 0.0)
+    total = closeness.sum(axis=1, keepdims=True)
+    top = np.arange(tree.n_nodes)
+    while (tree.depth[top] > 1).any():
+        top = np.where(tree.depth[top] > 1, tree.parent[top], top)
+    own = (top[sample_node][:, None] == first[None, :]).astype(np.float64)
+    return np.where(total > 0, closeness / np.maximum(total, 1e-300), own)
+
+
+def _cut_boundaries(points: np.ndarray, normals: np.ndarray, graph: csr_array, node: np.ndarray,
+                    neighbours: np.ndarray, leaves: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Min-cut boundaries: points with another part among their neighbours are cut between the two."""
+    index = np.full(int(leaves.max()) + 1, -1, dtype=np.int64)
+    index[leaves] = np.arange(len(leaves))
+    label = index[node]
+    other = label[neighbours]
+    differs = other != label[:, None]
+    band = differs.any(axis=1)
+    membership = np.zeros((len(points), len(leaves)))
+    membership[np.arange(len(points)), label] = 1.0
+    rows = np.flatnonzero(band)
+    if rows.size:
+        votes = np.where(differs[rows], other[rows], -1)
+        second = np.array([np.bincount(v[v >= 0]).argmax() for v in votes])
+        membership[rows, label[rows]] = 0.5
+        membership[rows, second] = 0.5
+    edges = edge_distances(graph, points, normals)
+    hard, _ = refine_boundaries(graph, symmetrize(edges.angular), membership, mean_angular=edges.mean_angular)
+    # A part that lies almost wholly in the band can be cut down to a few points: keep its own.
+    before = np.bincount(label, minlength=len(leaves))
+    shrunk = np.bincount(hard, minlength=len(leaves)) < 0.5 * before
+    if shrunk.any():
+        restore = shrunk[label]
+        hard[restore] = label[restore]
+    return leaves[hard], band

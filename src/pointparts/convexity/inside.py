@@ -1,0 +1,350 @@
+"""Inside and outside of an oriented point cloud: winding numbers on an occupancy grid.
+
+The generalised winding number of oriented points (Barill et al. 2018) is about 1 inside a
+closed surface and 0 outside. Evaluating it on every cell of a fine grid is slow, so the grid
+is built in two stages: the cells near the samples form a *shell* (the surface itself, kept at
+the resolution of the sampling, so walls and sheets thinner than a cell survive), and the
+cells away from the surface fall into connected regions of free space that the shell walls
+off. A region is wholly inside or wholly outside, so a few winding numbers per region decide
+it. A region whose winding numbers disagree leaks through a hole in the surface; its cells are
+then decided one by one on a coarser sub-grid. Regions of neither clear inside nor outside
+mark a cloud that is not closed (:attr:`OccupancyGrid.closed`).
+"""
+
+from __future__ import annotations
+
+import logging
+from dataclasses import dataclass
+from functools import cached_property
+
+import numpy as np
+from scipy import ndimage
+from scipy.spatial import cKDTree
+
+from .._validation import check_float, check_int, check_normals, check_points, check_random_state
+from ..sampling import random_subset
+
+__all__ = ["OccupancyGrid", "occupancy_grid", "point_areas", "winding_number"]
+
+log = logging.getLogger(__name__)
+
+_PAD = 2
+"""Free cells added around the bounding box beyond the shell, so the outside is one region."""
+
+_PROBES = 256
+"""Samples whose two sides are probed to tell a closed surface from an open one."""
+
+
+def point_areas(points: np.ndarray, *, n_neighbors: int = 12) -> np.ndarray:
+    """Surface area each sample stands for: π r² / k, r the distance to its k-th neighbour.
+
+    The k nearest neighbours of a sample cover a disc of radius r, so the local density is
+    k / (π r²) samples per unit area.
+
+    Parameters
+    ----------
+    points : (n, 3) float64
+    n_neighbors : int, default=12
+
+    Returns
+    -------
+    (n,) float64
+
+    Examples
+    --------
+    >>> g = np.stack(np.meshgrid(np.arange(30.0), np.arange(30.0)), -1).reshape(-1, 2)
+    >>> a = point_areas(np.column_stack([g, np.zeros(900)]), n_neighbors=12)
+    >>> round(float(np.median(a)), 2)  # a unit grid: 12 neighbours within r = 2, area 1.05
+    1.05
+    """
+    points = check_points(points, min_points=2)
+    k = min(check_int(n_neighbors, name="n_neighbors", minimum=1), len(points) - 1)
+    dist, _ = cKDTree(points).query(points, k=k + 1)
+    return np.pi * dist[:, -1] ** 2 / k
+
+
+def winding_number(points: np.ndarray, normals: np.ndarray, queries: np.ndarray, *,
+                   areas: np.ndarray | None = None, beta: float = 2.0) -> np.ndarray:
+    """Generalised winding number of oriented points at query positions.
+
+    ``w(q) = Σ_i a_i (p_i - q) · n_i / (4π |p_i - q|³)``: about 1 inside a closed, outward-
+    oriented surface, 0 outside and 1/2 on it. Uses libigl's Barnes-Hut evaluation
+    (``igl.fast_winding_number``, the ``convexity`` extra) when it is installed, and the exact
+    sum in chunks of numpy otherwise (fine for a few thousand queries).
+
+    Parameters
+    ----------
+    points : (n, 3) float64
+    normals : (n, 3) float64
+        Unit outward normals.
+    queries : (q, 3) float64
+    areas : (n,) float64, optional
+        Area of every sample; :func:`point_areas` by default.
+    beta : float, default=2.0
+        Barnes-Hut accuracy of libigl (larger is more accurate); ignored by numpy.
+
+    Returns
+    -------
+    (q,) float64
+
+    References
+    ----------
+    .. [1] G. Barill, N. Dickson, R. Schmidt, D. Levin, A. Jacobson, "Fast winding numbers for
+       soups and clouds", ACM Transactions on Graphics 37(4), 2018.
+
+    Examples
+    --------
+    >>> k = np.arange(2000) + 0.5
+    >>> z = 1 - 2 * k / 2000; phi = np.pi * (1 + 5**0.5) * k; r = np.sqrt(1 - z**2)
+    >>> sphere = np.column_stack([r * np.cos(phi), r * np.sin(phi), z])
+    >>> w = winding_number(sphere, sphere, np.array([[0.0, 0, 0], [0, 0, 3]]))
+    >>> (np.round(w, 1) + 0.0).tolist()
+    [1.0, 0.0]
+    """
+    points = check_points(points)
+    normals = check_normals(normals, len(points))
+    queries = check_points(queries, name="queries")
+    if areas is None:
+        areas = point_areas(points)
+    areas = np.ascontiguousarray(areas, dtype=np.float64)
+    try:
+        import igl
+    except ImportError:
+        igl = None
+    if igl is not None and len(queries):
+        # libigl's octree cannot split coincident points: keep one of each, with their areas summed.
+        points, first, inverse = np.unique(points, axis=0, return_index=True, return_inverse=True)
+        normals = normals[first]
+        areas = np.bincount(inverse.ravel(), weights=areas, minlength=len(points))
+        return np.asarray(igl.fast_winding_number(np.ascontiguousarray(points), np.ascontiguousarray(normals),
+                                                  areas, np.ascontiguousarray(queries), 2, float(beta)))
+    weighted = normals * (areas / (4.0 * np.pi))[:, None]
+    out = np.empty(len(queries))
+    chunk = max(1, 2_000_000 // max(len(points), 1))
+    for start in range(0, len(queries), chunk):
+        q = queries[start:start + chunk]
+        diff = points[None, :, :] - q[:, None, :]
+        dist3 = np.maximum(np.einsum("qnk,qnk->qn", diff, diff), 1e-24) ** 1.5
+        out[start:start + chunk] = (np.einsum("qnk,nk->qn", diff, weighted) / dist3).sum(axis=1)
+    return out
+
+
+@dataclass(frozen=True, eq=False)
+class OccupancyGrid:
+    """Occupancy of a regular grid: inside the object or on its surface.
+
+    Attributes
+    ----------
+    origin : (3,) float64
+        Centre of cell (0, 0, 0).
+    cell : float
+        Edge length of a cell.
+    occupied : (nx, ny, nz) bool
+        Inside the object or on its shell; segments through occupied cells stay "inside".
+    shell : (nx, ny, nz) bool
+        Cells near a sample (the surface at the sampling's resolution).
+    closed : bool
+        The free space split cleanly into inside and outside regions, and the winding number
+        just off the surface is near 0 on one side (a closed surface).
+    ambiguity : float
+        Fraction of the free cells tested whose winding number was neither near 0 nor near 1.
+    """
+
+    origin: np.ndarray
+    cell: float
+    occupied: np.ndarray
+    shell: np.ndarray
+    closed: bool
+    ambiguity: float
+
+    @cached_property
+    def clearance(self) -> np.ndarray:
+        """(nx, ny, nz) float32: distance, in cells, from every cell to the nearest free cell (0 if free)."""
+        return ndimage.distance_transform_edt(self.occupied).astype(np.float32)
+
+    @property
+    def inside(self) -> np.ndarray:
+        """(nx, ny, nz) bool: occupied cells away from the shell (the object's interior)."""
+        return self.occupied & ~self.shell
+
+    def cells(self, positions: np.ndarray) -> np.ndarray:
+        """Integer cell (m, 3) of every position (m, 3), clipped to the grid."""
+        idx = np.rint((np.asarray(positions, dtype=np.float64) - self.origin) / self.cell).astype(np.int64)
+        return np.clip(idx, 0, np.array(self.occupied.shape) - 1)
+
+    def inner_radius(self, points: np.ndarray, normals: np.ndarray, *, step: float = 0.5) -> np.ndarray:
+        """Local thickness: radius of the largest inner ball met along each inward normal.
+
+        The walk starts at each point (m, 3) and follows ``-normals`` (m, 3) through occupied
+        cells, ``step`` cells at a time, until it reaches a free cell. The largest clearance
+        seen, less the clearance at the start (the shell's reach outside the surface), is the
+        radius, in the points' units and at least half a cell: half the shape diameter of
+        Shapira et al. (2008) on a tube or a slab, read off the clearance field.
+
+        Returns
+        -------
+        (m,) float64
+        """
+        clearance = self.clearance
+        hi = np.array(clearance.shape) - 1
+        start = (np.asarray(points, dtype=np.float64) - self.origin) / self.cell
+        direction = -np.asarray(normals, dtype=np.float64)
+        idx = np.clip(np.rint(start).astype(np.int64), 0, hi)
+        at_start = clearance[idx[:, 0], idx[:, 1], idx[:, 2]].astype(np.float64)
+        best = at_start.copy()
+        active = np.flatnonzero(at_start > 0)
+        for k in range(1, int(np.ceil(float(hi.max()) * 1.8 / step)) + 1):
+            if not active.size:
+                break
+            idx = np.clip(np.rint(start[active] + (k * step) * direction[active]).astype(np.int64), 0, hi)
+            c = clearance[idx[:, 0], idx[:, 1], idx[:, 2]]
+            best[active] = np.maximum(best[active], c)
+            active = active[c > 0]
+        return np.maximum(best - at_start, 0.5) * self.cell
+
+    def contains(self, positions: np.ndarray) -> np.ndarray:
+        """(m,) bool: whether every position (m, 3) falls in an occupied cell (False off the grid)."""
+        raw = np.rint((np.asarray(positions, dtype=np.float64) - self.origin) / self.cell)
+        on_grid = ((raw >= 0) & (raw < np.array(self.occupied.shape))).all(axis=1)
+        i = self.cells(positions)
+        return self.occupied[i[:, 0], i[:, 1], i[:, 2]] & on_grid
+
+
+def occupancy_grid(points: np.ndarray, normals: np.ndarray, *, resolution: int = 128,
+                   spacing_factor: float = 1.0, shell_width: int = 1, hole_factor: float = 2.0,
+                   samples_per_region: int = 48, max_winding_points: int = 50_000,
+                   random_state: int | np.random.Generator | None = 0) -> OccupancyGrid:
+    """Occupancy grid of an oriented cloud, refined near the surface by a shell of cells.
+
+    Parameters
+    ----------
+    points : (n, 3) float64
+    normals : (n, 3) float64
+        Unit outward normals (a global flip is tolerated: ``|w|`` is used).
+    resolution : int, default=128
+        Cells along the longest side of the bounding box, at most.
+    spacing_factor : float, default=1.0
+        The cell is at least this times the mean nearest-neighbour distance of the samples,
+        so the shell has no holes where the sampling is sparse.
+    shell_width : int, default=1
+        Least distance, in cells, from a cell that holds a sample to the cells it adds to the
+        shell.
+    hole_factor : float, default=2.0
+        The shell also reaches this times the sampling spacing (the square root of the mean
+        area per sample), so it closes the holes of a random sampling (a few spacings wide).
+    samples_per_region : int, default=48
+        Winding numbers evaluated per region of free space.
+    max_winding_points : int, default=50000
+        Larger clouds evaluate winding numbers on a random subset of this many points (each
+        standing for a larger area); the shell is built from every point.
+    random_state : int, Generator or None, default=0
+        Seed of the cells chosen in each region.
+
+    Returns
+    -------
+    OccupancyGrid
+
+    Notes
+    -----
+    The shell keeps any wall, however thin, as long as its samples are no farther apart than
+    about two cells (``tests/test_inside.py`` measures a wall of a tenth of the sampling
+    spacing). The price is that gaps narrower than about two cells count as inside.
+
+    Examples
+    --------
+    >>> k = np.arange(3000) + 0.5
+    >>> z = 1 - 2 * k / 3000; phi = np.pi * (1 + 5**0.5) * k; r = np.sqrt(1 - z**2)
+    >>> sphere = np.column_stack([r * np.cos(phi), r * np.sin(phi), z])
+    >>> grid = occupancy_grid(sphere, sphere, resolution=32)
+    >>> grid.closed, bool(grid.contains(np.array([[0.0, 0, 0]]))[0])
+    (True, True)
+    >>> bool(grid.contains(np.array([[0.0, 0, 1.3]]))[0])
+    False
+    """
+    points = check_points(points, min_points=4)
+    normals = check_normals(normals, len(points))
+    resolution = check_int(resolution, name="resolution", minimum=4)
+    spacing_factor = check_float(spacing_factor, name="spacing_factor", low=0.0)
+    shell_width = check_int(shell_width, name="shell_width", minimum=0)
+    hole_factor = check_float(hole_factor, name="hole_factor", low=0.0)
+    samples_per_region = check_int(samples_per_region, name="samples_per_region", minimum=1)
+    max_winding_points = check_int(max_winding_points, name="max_winding_points", minimum=4)
+    rng = check_random_state(random_state)
+
+    nn, _ = cKDTree(points).query(points, k=2)
+    spacing = float(nn[:, 1].mean())
+    # Winding numbers from a subset of a large cloud: the sum over the surface barely changes.
+    source = random_subset(points, max_winding_points, rng)
+    w_points, w_normals = points[source], normals[source]
+    areas = point_areas(w_points)
+    lo, hi = points.min(axis=0), points.max(axis=0)
+    cell = max(float((hi - lo).max()) / resolution, spacing_factor * spacing, 1e-12)
+    # Cells within ``reach`` of a cell holding a sample form the shell; reach in cells.
+    mean_area = float(areas.mean()) * len(source) / len(points)
+    reach = max(float(shell_width), hole_factor * np.sqrt(mean_area) / cell)
+    pad = _PAD + int(np.ceil(reach))
+    origin = lo - pad * cell
+    shape = tuple(np.ceil((hi - lo) / cell).astype(int) + 2 * pad + 1)
+
+    idx = np.clip(np.rint((points - origin) / cell).astype(np.int64), 0, np.array(shape) - 1)
+    shell = np.zeros(shape, dtype=bool)
+    shell[idx[:, 0], idx[:, 1], idx[:, 2]] = True
+    if reach > 0:
+        shell = ndimage.distance_transform_edt(~shell) <= reach + 1e-9
+
+    regions, n_regions = ndimage.label(~shell)
+    occupied = shell.copy()
+    flat = regions.ravel()
+    order = np.argsort(flat, kind="stable")
+    starts = np.searchsorted(flat[order], np.arange(1, n_regions + 2))
+    picks = []
+    for region in range(1, n_regions + 1):
+        members = order[starts[region - 1]:starts[region]]
+        # Large regions get more tests, so a small leaking interior is not outvoted.
+        want = samples_per_region * (1 + int(np.log2(max(len(members) / 10000, 1.0))) * 2)
+        picks.append(members if len(members) <= want else rng.choice(members, want, replace=False))
+    picked = np.concatenate(picks) if picks else np.zeros(0, dtype=np.int64)
+    centres = origin + np.column_stack(np.unravel_index(picked, shape)) * cell
+    # Probes on both sides of some samples: about {0, 1} on a closed surface (0 and 0 across
+    # a thin wall), about 1/2 on both sides of an open sheet.
+    probe = rng.choice(len(w_points), min(_PROBES, len(w_points)), replace=False)
+    offset = 2.0 * cell * w_normals[probe]
+    queries = np.vstack([centres, w_points[probe] + offset, w_points[probe] - offset])
+    w_queries = np.abs(winding_number(w_points, w_normals, queries, areas=areas, beta=1.0))
+    w_all = w_queries[:len(centres)]
+    sides = w_queries[len(centres):].reshape(2, -1)
+    openness = float(np.median(sides.min(axis=0)))
+    bounds = np.cumsum([0] + [len(p) for p in picks])
+    leaking = []
+    for region in range(1, n_regions + 1):
+        share = float((w_all[bounds[region - 1]:bounds[region]] > 0.5).mean())
+        members = order[starts[region - 1]:starts[region]]
+        if share >= 0.95:
+            occupied.ravel()[members] = True
+        elif share > 0.01:
+            leaking.append(members)
+            log.debug("free region %d of %d cells leaks (%.0f%% inside): decided cell by cell",
+                      region, len(members), 100 * share)
+    if leaking:
+        members = np.concatenate(leaking)
+        occupied.ravel()[members] = _decide_cells(w_points, w_normals, areas, members, shape, origin, cell)
+    unclear = int(((w_all > 0.25) & (w_all < 0.75)).sum())
+    tested = len(w_all)
+    ambiguity = unclear / max(tested, 1)
+    inside_cells = int((occupied & ~shell).sum())
+    closed = bool(ambiguity < 0.08 and openness < 0.12)
+    log.debug("occupancy grid %s, cell %.4g, %d free regions, ambiguity %.3f, openness %.3f, %d inside cells",
+              shape, cell, n_regions, ambiguity, openness, inside_cells)
+    return OccupancyGrid(origin=origin, cell=cell, occupied=occupied, shell=shell, closed=closed,
+                         ambiguity=float(ambiguity))
+
+
+def _decide_cells(points: np.ndarray, normals: np.ndarray, areas: np.ndarray, members: np.ndarray,
+                  shape: tuple[int, ...], origin: np.ndarray, cell: float, stride: int = 2) -> np.ndarray:
+    """Inside test of every cell of a leaking region, on a sub-grid of ``stride`` (nearest value)."""
+    ijk = np.column_stack(np.unravel_index(members, shape))
+    coarse = ijk // stride
+    keys, inverse = np.unique(coarse, axis=0, return_inverse=True)
+    centres = origin + (keys * stride + (stride - 1) / 2.0) * cell
+    w = np.abs(winding_number(points, normals, centres, areas=areas, beta=1.0))
+    return (w > 0.5)[inverse.ravel()]

@@ -1,0 +1,383 @@
+"""Pieces and their merges: spectral over-segmentation, greedy weakly convex merging, the part tree.
+
+The samples are over-segmented by spectral clustering of the affinity
+``visible(i, j) · exp(-d(i, j) / σ)`` (d the paper's geodesic-plus-angular distance), so that
+pieces are both convex and bounded by concave creases; adjacent pieces are then merged best
+first while :class:`MergeRule` allows it, and on to a single part. The merge order, read
+backwards, is the part tree.
+"""
+
+from __future__ import annotations
+
+import logging
+from dataclasses import dataclass
+
+import numpy as np
+from scipy.cluster.vq import kmeans2
+from scipy.sparse import csr_array
+from scipy.sparse.csgraph import connected_components
+from scipy.sparse.linalg import eigsh
+
+from .._validation import (
+    check_float,
+    check_int,
+    check_option,
+    check_random_state,
+)
+from ..errors import InvalidInputError
+from ..result import relabel_sequential
+
+__all__ = ["MergeRule", "MergeTree", "merge_pieces", "over_segment"]
+
+log = logging.getLogger(__name__)
+
+
+def over_segment(visibility: np.ndarray, distances: np.ndarray, graph: csr_array, *, n_pieces: int = 24,
+                 sigma: float = 0.5, random_state: int | np.random.Generator | None = 0) -> np.ndarray:
+    """Pieces of the samples: spectral clustering of visibility times a distance kernel.
+
+    Parameters
+    ----------
+    visibility : (s, s) bool
+        Mutual visibility of the samples.
+    distances : (s, s) float
+        Geodesic-plus-angular distances between the samples (inf between components).
+    graph : (s, s) csr_array
+        Undirected neighbourhood graph of the samples; pieces are made connected in it.
+    n_pieces : int, default=24
+        Number of clusters of the spectral step (a piece split by the graph counts twice).
+    sigma : float, default=0.5
+        Kernel width, as a fraction of the mean finite distance.
+    random_state : int, Generator or None, default=0
+        Seed of k-means.
+
+    Returns
+    -------
+    (s,) int64
+        Piece of every sample, 0..p-1, every piece connected in ``graph``.
+
+    Examples
+    --------
+    >>> # Two groups of samples that see only their own group.
+    >>> vis = np.kron(np.eye(2, dtype=bool), np.ones((5, 5), bool))
+    >>> dist = np.abs(np.subtract.outer(np.arange(10.0), np.arange(10.0)))
+    >>> chain = csr_array((np.ones(9), (np.arange(9), np.arange(1, 10))), shape=(10, 10))
+    >>> over_segment(vis, dist, chain + chain.T, n_pieces=2).tolist()
+    [0, 0, 0, 0, 0, 1, 1, 1, 1, 1]
+    """
+    n_pieces = check_int(n_pieces, name="n_pieces", minimum=1)
+    sigma = check_float(sigma, name="sigma", low=1e-9)
+    rng = check_random_state(random_state)
+    s = len(visibility)
+    k = min(n_pieces, s)
+    finite = np.isfinite(distances)
+    scale = sigma * float(distances[finite].mean()) if finite.any() else 1.0
+    kernel = np.exp(-np.where(finite, distances, 0.0) / max(scale, 1e-12))
+    affinity = np.where(visibility & finite, kernel, 0.0)
+    affinity = 0.5 * (affinity + affinity.T)
+    degree = np.maximum(affinity.sum(axis=1), 1e-12)
+    norm = affinity / np.sqrt(np.outer(degree, degree))
+    if k + 1 < s // 4:
+        _, vectors = eigsh(norm, k=k, which="LA", v0=np.ones(s) / np.sqrt(s), tol=1e-6)
+    else:
+        vectors = np.linalg.eigh(norm)[1][:, s - k:]
+    vectors = vectors / np.maximum(np.linalg.norm(vectors, axis=1, keepdims=True), 1e-12)
+    seed = int(rng.integers(2**31 - 1))
+    _, labels = kmeans2(vectors, k, minit="++", seed=seed)
+    return _connected_pieces(labels, graph)
+
+
+def _connected_pieces(labels: np.ndarray, graph: csr_array, min_size: int = 3) -> np.ndarray:
+    """Split labels into connected pieces of ``graph``; absorb pieces smaller than ``min_size``."""
+    graph = csr_array(graph)
+    coo = graph.tocoo()
+    same = labels[coo.row] == labels[coo.col]
+    inner = csr_array((np.ones(int(same.sum())), (coo.row[same], coo.col[same])), shape=graph.shape)
+    _, pieces = connected_components(inner, directed=False)
+    counts = np.bincount(pieces)
+    small = counts[pieces] < min_size
+    if small.any() and not small.all():
+        # Every sample of a small piece joins the piece most of its neighbours are in.
+        for _ in range(min_size + 2):
+            idx = np.flatnonzero(counts[pieces] < min_size)
+            if idx.size == 0:
+                break
+            for i in idx:
+                nbrs = graph.indices[graph.indptr[i]:graph.indptr[i + 1]]
+                nbrs = nbrs[counts[pieces[nbrs]] >= min_size]
+                if nbrs.size:
+                    pieces[i] = np.bincount(pieces[nbrs]).argmax()
+            counts = np.bincount(pieces, minlength=len(counts))
+    return relabel_sequential(pieces)
+
+
+@dataclass(frozen=True)
+class MergeTree:
+    """Greedy merges of pieces into one part.
+
+    Attributes
+    ----------
+    merges : (p - 1, 2) int64
+        Clusters merged at each step; clusters 0..p-1 are the pieces, cluster p + t is made
+        by merge t (as in scikit-learn's ``children_``).
+    convexity : (2p - 1,) float64
+        Fraction of mutually visible sample pairs in every cluster.
+    crease : (p - 1,) float64
+        Mean concave angular distance along the boundary of each merge (inf: not adjacent).
+    n_auto : int
+        Number of parts when the merge criterion stops (every merge before it kept the union
+        weakly convex and uncreased).
+    """
+
+    merges: np.ndarray
+    convexity: np.ndarray
+    crease: np.ndarray
+    n_auto: int
+
+
+@dataclass(frozen=True)
+class MergeRule:
+    """When two adjacent clusters may merge, and in which order (the method's defaults).
+
+    Attributes
+    ----------
+    tau : float, default=0.9
+        τ, weak-convexity threshold: ``conv ≥ tau``.
+    kappa : float, default=0.2
+        κ, largest mean concave crease a convex merge may cross.
+    crease_free : float, default=0.02
+        Merges whose mean crease is below this are allowed whatever their convexity (the two
+        sides of a thin wall, a cup's body).
+    crease_weight : float, default=0.5
+        Weight of the crease in the merge order.
+    measure : {"union", "cross"}, default="cross"
+        ``conv`` is the fraction of visible pairs in a ∪ b, or only of the pairs between a and
+        b (which a small part cannot pass by being small).
+    thickness_ratio : float or None, default=None
+        Largest ratio (≥ 1) of the clusters' geometric-mean radii a merge may join; None
+        ignores thickness (the method itself uses 2, with a radius per sample).
+    crease_free_thickness_ratio : float or None, default=None
+        The same ratio for the merges allowed by ``crease_free`` alone; None: ``thickness_ratio``.
+    """
+
+    tau: float = 0.9
+    kappa: float = 0.2
+    crease_free: float = 0.02
+    crease_weight: float = 0.5
+    measure: str = "cross"
+    thickness_ratio: float | None = None
+    crease_free_thickness_ratio: float | None = None
+
+    def __post_init__(self) -> None:
+        check_float(self.tau, name="tau", low=0.0, high=1.0)
+        check_float(self.kappa, name="kappa", low=0.0)
+        check_float(self.crease_free, name="crease_free", low=0.0)
+        check_float(self.crease_weight, name="crease_weight", low=0.0)
+        check_option(self.measure, ("union", "cross"), name="measure")
+        for name in ("thickness_ratio", "crease_free_thickness_ratio"):
+            if getattr(self, name) is not None:
+                check_float(getattr(self, name), name=name, low=1.0)
+
+
+class _MergeState:
+    """Per-cluster tables of the greedy merge: sizes, visible pairs, cut edges and creases."""
+
+    def __init__(self, pieces: np.ndarray, visibility: np.ndarray, graph: csr_array, crease: csr_array,
+                 log_radius: np.ndarray | None) -> None:
+        p = int(pieces.max()) + 1
+        onehot = np.zeros((len(pieces), p))
+        onehot[np.arange(len(pieces)), pieces] = 1.0
+        total = 2 * p - 1
+        self.p = p
+        self.size = np.zeros(total)
+        self.size[:p] = onehot.sum(axis=0)
+        self.log_radius = np.zeros(total)
+        if log_radius is not None:
+            self.log_radius[:p] = log_radius @ onehot
+        self.vis = np.zeros((total, total))
+        self.vis[:p, :p] = onehot.T @ visibility.astype(np.float64) @ onehot
+        coo = csr_array(graph).tocoo()
+        ang = np.asarray(csr_array(crease)[coo.row, coo.col]).ravel()
+        a, b = pieces[coo.row], pieces[coo.col]
+        cut = a != b
+        self.edges = np.zeros((total, total))
+        self.crease_sum = np.zeros((total, total))
+        np.add.at(self.edges, (a[cut], b[cut]), 1.0)
+        np.add.at(self.crease_sum, (a[cut], b[cut]), ang[cut])
+        self.alive = np.zeros(total, dtype=bool)
+        self.alive[:p] = True
+        self.convexity = np.zeros(total)
+        self.convexity[:p] = np.diag(self.vis)[:p] / np.maximum(self.size[:p] ** 2, 1.0)
+
+    def candidates(self, rule: MergeRule) -> tuple[np.ndarray, ...]:
+        """Alive ids, and for every pair of them: score, crease, adjacency and whether the rule allows it."""
+        ids = np.flatnonzero(self.alive)
+        sub_vis = self.vis[np.ix_(ids, ids)]
+        diag = np.diag(sub_vis)
+        size = self.size[ids]
+        pair_size = size[:, None] + size[None, :]
+        if rule.measure == "union":
+            union = (diag[:, None] + diag[None, :] + 2.0 * sub_vis) / pair_size**2
+        else:
+            union = sub_vis / np.maximum(np.outer(size, size), 1.0)
+        n_edges = self.edges[np.ix_(ids, ids)]
+        n_edges = n_edges + n_edges.T
+        adjacent = n_edges > 0
+        sub_crease = self.crease_sum[np.ix_(ids, ids)]
+        crease = np.where(adjacent, (sub_crease + sub_crease.T) / np.maximum(n_edges, 1.0), np.inf)
+        score = union - rule.crease_weight * np.where(adjacent, crease, 0.0)
+        np.fill_diagonal(score, -np.inf)
+        convex = (union >= rule.tau) & (crease <= rule.kappa)
+        uncreased = crease < rule.crease_free
+        if rule.thickness_ratio is not None:
+            mean_log = self.log_radius[ids] / size
+            ratio = np.abs(mean_log[:, None] - mean_log[None, :])
+            free_ratio = rule.crease_free_thickness_ratio or rule.thickness_ratio
+            convex &= ratio <= np.log(rule.thickness_ratio)
+            uncreased &= ratio <= np.log(free_ratio)
+        allowed = adjacent & (convex | uncreased)
+        np.fill_diagonal(allowed, False)
+        return ids, score, crease, adjacent, allowed
+
+    def merge(self, i: int, j: int, new: int) -> None:
+        """Make cluster ``new`` of clusters ``i`` and ``j``."""
+        self.size[new] = self.size[i] + self.size[j]
+        self.log_radius[new] = self.log_radius[i] + self.log_radius[j]
+        vis = self.vis
+        vis[new, :] = vis[i, :] + vis[j, :]
+        vis[:, new] = vis[:, i] + vis[:, j]
+        vis[new, new] = vis[i, i] + vis[j, j] + 2.0 * vis[i, j]
+        for table in (self.edges, self.crease_sum):
+            table[new, :] = table[i, :] + table[j, :]
+            table[:, new] = table[:, i] + table[:, j]
+            table[new, new] = 0.0
+        self.convexity[new] = vis[new, new] / self.size[new] ** 2
+        self.alive[[i, j]] = False
+        self.alive[new] = True
+
+
+def merge_pieces(pieces: np.ndarray, visibility: np.ndarray, graph: csr_array, crease: csr_array,
+                 rule: MergeRule | None = None, *, radius: np.ndarray | None = None) -> MergeTree:
+    """Merge adjacent pieces best first while their union stays weakly convex and uncreased.
+
+    The score of merging adjacent clusters a and b is
+    ``conv(a ∪ b) - crease_weight · crease(a, b)``, ``conv`` the fraction of mutually visible
+    sample pairs and ``crease`` the mean of the concave angular distance over the graph edges
+    between them. Merges that :class:`MergeRule` allows (weakly convex and uncreased, or crease
+    free, and of similar thickness) come first; the number of clusters when none is left is
+    :attr:`MergeTree.n_auto`. The remaining merges, still best first (non-adjacent clusters
+    last), complete the tree.
+
+    Parameters
+    ----------
+    pieces : (s,) int64
+        Piece of every sample, 0..p-1.
+    visibility : (s, s) bool
+    graph : (s, s) csr_array
+        Undirected neighbourhood graph of the samples.
+    crease : (s, s) csr_array
+        The paper's angular distance η (1 - N_i · N_j) on the concave edges of ``graph``
+        (no entry, or 0, on convex ones).
+    rule : MergeRule, optional
+        The thresholds; ``MergeRule()`` by default.
+    radius : (s,) float64, optional
+        Local thickness of every sample (inner radius), needed by ``rule.thickness_ratio``.
+
+    Returns
+    -------
+    MergeTree
+
+    Examples
+    --------
+    >>> vis = np.kron(np.eye(2, dtype=bool), np.ones((3, 3), bool))  # two convex halves
+    >>> chain = csr_array((np.ones(5), (np.arange(5), np.arange(1, 6))), shape=(6, 6))
+    >>> chain = chain + chain.T
+    >>> rule = MergeRule(crease_free=0.0)  # no crease anywhere: only weak convexity decides
+    >>> tree = merge_pieces(np.array([0, 0, 0, 1, 1, 2]), vis, chain, 0.0 * chain, rule)
+    >>> tree.merges.tolist(), tree.n_auto
+    ([[1, 2], [0, 3]], 2)
+    """
+    rule = MergeRule() if rule is None else rule
+    log_radius = None
+    if rule.thickness_ratio is not None:
+        if radius is None or np.shape(radius) != np.shape(pieces):
+            msg = f"thickness needs a radius per sample, shape {np.shape(pieces)}, got {np.shape(radius)}"
+            raise InvalidInputError(msg)
+        log_radius = np.log(np.maximum(radius, 1e-12))
+    state = _MergeState(pieces, visibility, graph, crease, log_radius)
+    p = state.p
+    merges = np.zeros((max(p - 1, 0), 2), dtype=np.int64)
+    creases = np.zeros(max(p - 1, 0))
+    n_auto = None
+    for t in range(p - 1):
+        ids, score, crease_ij, adjacent, allowed = state.candidates(rule)
+        if n_auto is None and not allowed.any():
+            n_auto = len(ids)
+        if allowed.any():
+            pick = np.where(allowed, score, -np.inf)
+        elif adjacent.any():  # only cut edges are counted, so no cluster is adjacent to itself
+            pick = np.where(adjacent, score, -np.inf)
+        else:
+            pick = score
+        flat = int(np.argmax(pick))
+        i, j = sorted((ids[flat // len(ids)], ids[flat % len(ids)]))
+        merges[t] = (i, j)
+        creases[t] = crease_ij[flat // len(ids), flat % len(ids)]
+        state.merge(i, j, p + t)
+    return MergeTree(merges=merges, convexity=state.convexity, crease=creases,
+                     n_auto=1 if n_auto is None else n_auto)
+
+
+def tree_from_merges(merge: MergeTree, n_pieces: int,
+                      n_leaves: int) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Undo the last ``n_leaves - 1`` merges from the root: parent, depth and cluster of every node."""
+    parent = [-1]
+    depth = [0]
+    cluster = [2 * n_pieces - 2]
+    open_nodes = {cluster[0]: 0}
+    for t in range(n_pieces - 2, n_pieces - 1 - n_leaves, -1):
+        made = n_pieces + t
+        node = open_nodes.pop(made)
+        for child in merge.merges[t]:
+            parent.append(node)
+            depth.append(depth[node] + 1)
+            cluster.append(int(child))
+            open_nodes[int(child)] = len(cluster) - 1
+    as_array = [np.array(x, dtype=np.int64) for x in (parent, depth, cluster)]
+    return as_array[0], as_array[1], as_array[2]
+
+
+def limit_depth(parent: np.ndarray, depth: np.ndarray, cluster: np.ndarray,
+                 max_depth: int) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Drop the inner nodes at depth >= max_depth (> 0); their leaves hang from the level above."""
+    is_leaf = ~np.isin(np.arange(len(parent)), parent)
+    keep = (depth < max_depth) | is_leaf
+    new_index = np.cumsum(keep) - 1
+    new_parent, new_depth = [], []
+    for node in np.flatnonzero(keep):
+        up = parent[node]
+        while up >= 0 and not (keep[up] and depth[up] < max_depth):
+            up = parent[up]
+        new_parent.append(-1 if up < 0 else int(new_index[up]))
+        new_depth.append(0 if up < 0 else new_depth[int(new_index[up])] + 1)
+    return np.array(new_parent, dtype=np.int64), np.array(new_depth, dtype=np.int64), cluster[keep]
+
+
+def members(cluster: int, merges: np.ndarray, n_pieces: int) -> list[int]:
+    """Pieces under a cluster of the merge tree."""
+    stack, out = [cluster], []
+    while stack:
+        c = stack.pop()
+        if c < n_pieces:
+            out.append(c)
+        else:
+            stack.extend(int(x) for x in merges[c - n_pieces])
+    return out
+
+
+
+
+
+
+
+

@@ -1,0 +1,179 @@
+"""Lines of sight through an occupancy grid: which surface samples see each other.
+
+Two samples *see* each other when the segment between them stays inside the object (Asafi,
+Goren and Cohen-Or 2013): an object is weakly convex when most of its sample pairs do. The
+segments are walked through the cells of an :class:`~pointparts.convexity.inside.OccupancyGrid`,
+all at once, by sphere tracing on the grid's clearance field: deep inside the object a walk
+jumps many cells, and a pair leaves the active set as soon as it reaches a free cell.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from .._validation import check_float, check_int, check_points
+from ..errors import InvalidInputError
+from .inside import OccupancyGrid
+
+_SQRT3 = 3.0**0.5
+
+__all__ = ["farthest_point_samples", "segment_visibility", "visibility_matrix"]
+
+def farthest_point_samples(points: np.ndarray, n_samples: int) -> np.ndarray:
+    """Indices of ``n_samples`` points spread evenly by farthest-point sampling.
+
+    The first sample is the point farthest from the centroid; each next one is the point
+    farthest from those already chosen. Deterministic, and the same samples (as positions)
+    for any order of the input points, barring ties.
+
+    Parameters
+    ----------
+    points : (n, 3) float64
+    n_samples : int
+        Capped at n.
+
+    Returns
+    -------
+    (s,) int64
+        Indices into ``points``, in the order chosen.
+
+    Examples
+    --------
+    >>> pts = np.array([[0.0, 0, 0], [1, 0, 0], [2, 0, 0], [10, 0, 0]])
+    >>> farthest_point_samples(pts, 2).tolist()
+    [3, 0]
+    """
+    points = check_points(points)
+    n_samples = min(check_int(n_samples, name="n_samples", minimum=1), len(points))
+    chosen = np.empty(n_samples, dtype=np.int64)
+    centred = points - points.mean(axis=0)
+    chosen[0] = int(np.argmax(np.einsum("ij,ij->i", centred, centred)))
+    x, y, z = (np.ascontiguousarray(points[:, k]) for k in range(3))
+    nearest = np.full(len(points), np.inf)
+    d = np.empty(len(points))
+    tmp = np.empty(len(points))
+    for k in range(1, n_samples):
+        px, py, pz = points[chosen[k - 1]]
+        np.subtract(x, px, out=d)
+        np.multiply(d, d, out=d)
+        np.subtract(y, py, out=tmp)
+        d += tmp * tmp
+        np.subtract(z, pz, out=tmp)
+        d += tmp * tmp
+        np.minimum(nearest, d, out=nearest)
+        chosen[k] = int(np.argmax(nearest))
+    return chosen
+
+
+def _trace(grid: OccupancyGrid, start: np.ndarray, delta: np.ndarray, step: float) -> np.ndarray:
+    """Whether the segments start + t·delta (cell units, t in [0, 1]) stay in occupied cells.
+
+    Sphere tracing on the clearance field: from a cell of clearance c (distance to the nearest
+    free cell) the walk jumps c - √3 cells at once (every cell it skips is occupied), and at
+    least ``step`` cells. All segments advance together; finished ones are dropped from the
+    arrays once they are half of them (until then they walk on, ignored).
+    """
+    clearance = grid.clearance.ravel()
+    shape = grid.occupied.shape
+    index_type = np.int32 if clearance.size < 2**31 else np.int64
+    ok = np.zeros(len(start), dtype=bool)
+    which = np.arange(len(start))
+    axes = [[np.ascontiguousarray(start[:, k], dtype=np.float32) for k in range(3)],
+            [np.ascontiguousarray(delta[:, k], dtype=np.float32) for k in range(3)]]
+    inv = (1.0 / np.maximum(np.linalg.norm(delta, axis=1), 1e-6)).astype(np.float32)
+    t = np.zeros(len(start), dtype=np.float32)
+    live = np.ones(len(start), dtype=bool)
+    flat = np.empty(len(start), dtype=index_type)
+    while which.size:
+        flat[:] = 0
+        for k, size in enumerate(shape):
+            coord = np.rint(axes[0][k] + t * axes[1][k]).astype(index_type)
+            np.clip(coord, 0, size - 1, out=coord)
+            flat *= size
+            flat += coord
+        c = clearance[flat]
+        blocked = c <= 0
+        t += np.maximum(c - _SQRT3, step) * inv
+        ended = live & (blocked | (t >= 1.0))
+        ok[which[ended & ~blocked]] = True
+        live &= ~ended
+        n_live = int(np.count_nonzero(live))
+        if n_live == 0:
+            break
+        if n_live <= len(which) // 2:
+            axes = [[a[live] for a in group] for group in axes]
+            inv, t, which, flat = inv[live], t[live], which[live], flat[live]
+            live = np.ones(n_live, dtype=bool)
+    return ok
+
+
+def segment_visibility(grid: OccupancyGrid, a: np.ndarray, b: np.ndarray, *, step: float = 1.0) -> np.ndarray:
+    """Whether each segment a[i]–b[i] stays in occupied cells of ``grid``.
+
+    Parameters
+    ----------
+    grid : OccupancyGrid
+    a, b : (m, 3) float64
+        End points.
+    step : float, default=1.0
+        Walking step, in cells.
+
+    Returns
+    -------
+    (m,) bool
+
+    Examples
+    --------
+    >>> from pointparts.convexity.inside import OccupancyGrid
+    >>> occ = np.zeros((5, 5, 1), bool); occ[:, 0] = True; occ[0, :] = True  # an L of cells
+    >>> grid = OccupancyGrid(origin=np.zeros(3), cell=1.0, occupied=occ, shell=occ, closed=True,
+    ...                      ambiguity=0.0)
+    >>> a = np.array([[4.0, 0, 0], [4.0, 0, 0]]); b = np.array([[0.0, 0, 0], [0.0, 4, 0]])
+    >>> segment_visibility(grid, a, b).tolist()
+    [True, False]
+    """
+    a = check_points(a, name="a")
+    b = check_points(b, name="b")
+    if a.shape != b.shape:
+        msg = f"a and b must have the same shape, got {a.shape} and {b.shape}"
+        raise InvalidInputError(msg)
+    step = check_float(step, name="step", low=1e-3)
+    start = (a - grid.origin) / grid.cell
+    return _trace(grid, start, (b - a) / grid.cell, step) & grid.contains(b)
+
+
+def visibility_matrix(grid: OccupancyGrid, points: np.ndarray, *, step: float = 1.0) -> np.ndarray:
+    """Mutual visibility of sample points: entry (i, j) is True when i and j see each other.
+
+    Parameters
+    ----------
+    grid : OccupancyGrid
+    points : (s, 3) float64
+        Samples on the surface (typically :func:`farthest_point_samples` of the cloud).
+    step : float, default=1.0
+        Smallest walking step, in cells.
+
+    Returns
+    -------
+    (s, s) bool
+        Symmetric, True on the diagonal.
+
+    Examples
+    --------
+    >>> from pointparts.convexity.inside import OccupancyGrid
+    >>> occ = np.zeros((5, 5, 1), bool); occ[:, 0] = True; occ[0, :] = True
+    >>> grid = OccupancyGrid(origin=np.zeros(3), cell=1.0, occupied=occ, shell=occ, closed=True,
+    ...                      ambiguity=0.0)
+    >>> visibility_matrix(grid, np.array([[4.0, 0, 0], [0, 0, 0], [0, 4, 0]])).astype(int).tolist()
+    [[1, 1, 0], [1, 1, 1], [0, 1, 1]]
+    """
+    points = check_points(points)
+    step = check_float(step, name="step", low=1e-3)
+    s = len(points)
+    i, j = np.triu_indices(s, k=1)
+    local = (points - grid.origin) / grid.cell
+    ok = _trace(grid, local[i], local[j] - local[i], step) & grid.contains(points)[j]
+    vis = np.eye(s, dtype=bool)
+    vis[i[ok], j[ok]] = True
+    vis[j[ok], i[ok]] = True
+    return vis

@@ -1,0 +1,176 @@
+"""The fuzzy method's options and its pipeline: simplify, graph, distances, shortest paths, hierarchy."""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+from contextlib import nullcontext
+from dataclasses import asdict, dataclass
+from typing import Any
+
+import numpy as np
+
+from .._options import Boolean, Interval, MethodOptions, OneOf, option
+from .._validation import (
+    MIN_POINTS,
+    check_int,
+    check_normals,
+    check_option,
+    check_points,
+    check_random_state,
+    unit_frame,
+)
+from ..graph.distance import edge_distances
+from ..graph.geodesic import geodesic_distances
+from ..graph.neighborhood import delaunay_graph, knn_graph, symmetrize
+from ..normals import estimate_normals
+from ..result import Decomposition, PartTree, relabel_sequential, subtree_sizes
+from .hierarchy import SplitOptions, build_hierarchy
+from .simplify import simplify
+
+__all__ = ["FuzzyOptions", "fuzzy_decomposition"]
+
+
+@dataclass(frozen=True)
+class FuzzyOptions(MethodOptions):
+    """Options of ``method="fuzzy"``: Laga et al. 2005 after Katz and Tal 2003 (see the README).
+
+    The paper's symbols: δ (``delta``), η (``eta_convex``, ``eta_concave``).
+    """
+
+    method = "fuzzy"
+
+    mode: str = option("kway", OneOf(("kway", "binary")),
+                       "k children per split, k from G(k); or the paper's two-way splits", flag="--mode")
+    graph: str = option("delaunay", OneOf(("delaunay", "knn")),
+                        "neighbourhood graph on the base set: local Delaunay one-rings, or k-NN",
+                        flag="--graph")
+    n_neighbors: int = option(22, Interval(int, 3), "K of either graph", flag="--neighbors")
+    base_size: int = option(3000, Interval(int, MIN_POINTS),
+                            "points of the simplified base set; every input point keeps its patch",
+                            flag="--base-size")
+    delta: float = option(0.02, Interval(float, 0.0, 1.0),
+                          "weight of the geodesic term against the angular term in eq. (1)", flag="--delta",
+                          symbol="δ")
+    eta_convex: float = option(0.1, Interval(float, 0.0), "η of eq. (3) for convex pairs",
+                               flag="--eta-convex", symbol="η")
+    eta_concave: float = option(1.0, Interval(float, 0.0), "η of eq. (3) for concave pairs",
+                                flag="--eta-concave", symbol="η")
+    concavity: str = option("either", OneOf(("either", "sum")),
+                            "a pair is concave when either point lies above the other's tangent plane, or "
+                            "by the specification's symmetric sum", flag="--concavity")
+    priority: str = option("sized", OneOf(("sized", "paper")),
+                           "queue weight: eq. (5) times the part's share of points, or eq. (5) alone",
+                           flag="--priority")
+    medoid_power: float = option(2.0, Interval(float, 0.0),
+                                 "exponent of the memberships in the representative update (1: Katz & Tal)")
+    average_refine: bool = option(True, Boolean(),
+                                  "Katz & Tal's average-distance stabiliser of the memberships")
+    max_parts: int = option(20, Interval(int, 1),
+                            "cap on the number of parts when it is chosen automatically")
+
+
+def fuzzy_decomposition(
+    points: Any,
+    normals: Any = None,
+    options: FuzzyOptions | None = None,
+    *,
+    n_parts: int | None = None,
+    max_depth: int | None = None,
+    boundary: str = "mincut",
+    random_state: int | np.random.Generator | None = 0,
+    n_jobs: int | None = -1,
+    **changes: Any,
+) -> Decomposition:
+    """Decompose a cloud by hierarchical fuzzy clustering and cuts (Laga et al. 2005).
+
+    Normals (given, or estimated) → simplification to a base set with its patch map →
+    neighbourhood graph → edge distances (geodesic + angular, concave pairs penalised) →
+    all-pairs shortest paths → hierarchical fuzzy clustering with a priority queue and min-cut
+    boundaries → every input point takes its patch's label.
+
+    Parameters
+    ----------
+    points : (n, 3) array-like
+    normals : (n, 3) array-like, optional
+        Outward normals; estimated by PCA and oriented when omitted.
+    options : FuzzyOptions, optional
+        The method's options; ``FuzzyOptions()`` by default.
+    n_parts : int, optional
+        Exact number of final parts; by default chosen by the stopping rules.
+    max_depth : int, optional
+        Deepest hierarchy level; default 8 with automatic parts, unlimited with ``n_parts``.
+    boundary : {"mincut", "argmax"}, default="mincut"
+        Labelling of the fuzzy band between parts.
+    random_state : int, Generator or None, default=0
+        Seed (the method has no random step; recorded in ``params``).
+    n_jobs : int or None, default=-1
+        Processes for the all-pairs shortest paths (see ``geodesic_distances``).
+    **changes
+        Options to change, by name (``delta=0.1``), applied to ``options``.
+
+    Returns
+    -------
+    Decomposition
+
+    References
+    ----------
+    .. [1] H. Laga, H. Takahashi, S. Saito, M. Nakajima, "A multiscale decomposition of
+       point-sampled 3D objects", IPSJ SIG Technical Report 2005-CG-119, 2005.
+    .. [2] S. Katz and A. Tal, "Hierarchical mesh decomposition using fuzzy clustering and
+       cuts", ACM Transactions on Graphics 22(3), 2003.
+
+    Examples
+    --------
+    >>> from pointparts.datasets import dumbbell
+    >>> shape = dumbbell(2000, random_state=0)
+    >>> fuzzy_decomposition(shape.points, shape.normals, n_jobs=1).n_parts
+    3
+    """
+    points = check_points(points, min_points=MIN_POINTS)
+    if normals is not None:
+        normals = check_normals(normals, len(points))
+    options = (options or FuzzyOptions()).replace(**changes)
+    n_parts = check_int(n_parts, name="n_parts", minimum=1, allow_none=True)
+    max_depth = check_int(max_depth, name="max_depth", minimum=0, allow_none=True)
+    boundary = check_option(boundary, ("mincut", "argmax"), name="boundary")
+    rng = check_random_state(random_state)
+    local, _, _ = unit_frame(points)
+    if normals is None:
+        normals = estimate_normals(local)
+    return run(local, normals, options, n_parts=n_parts, max_depth=max_depth, boundary=boundary, rng=rng,
+               n_jobs=n_jobs)
+
+
+def run(points: np.ndarray, normals: np.ndarray, options: FuzzyOptions, *, n_parts: int | None,
+        max_depth: int | None, boundary: str, rng: np.random.Generator, n_jobs: int | None = -1,
+        stage: Callable[[str], Any] | None = None) -> Decomposition:
+    """The method on valid input in the unit frame (the registry's entry; see :class:`pointparts.Method`)."""
+    stage = stage or (lambda name: nullcontext())
+    with stage("simplifying"):
+        base = simplify(points, n_base=options.base_size)
+    bp, bn = points[base.indices], normals[base.indices]
+    with stage("neighbourhood graph"):
+        if options.graph == "delaunay":
+            nbr = delaunay_graph(bp, bn, n_neighbors=options.n_neighbors)
+        else:
+            nbr = knn_graph(bp, n_neighbors=options.n_neighbors)
+    with stage("edge distances"):
+        edges = edge_distances(nbr, bp, bn, delta=options.delta, eta_convex=options.eta_convex,
+                               eta_concave=options.eta_concave, concavity=options.concavity)
+    with stage("shortest paths"):
+        dist = geodesic_distances(edges.weights, n_jobs=n_jobs)
+    with stage("hierarchical clustering"):
+        split = SplitOptions(n_parts=n_parts, max_depth=max_depth, mode=options.mode,
+                             max_parts=options.max_parts, priority=options.priority, boundary=boundary,
+                             medoid_power=options.medoid_power, average_refine=options.average_refine)
+        hier = build_hierarchy(dist, symmetrize(nbr), symmetrize(edges.angular), symmetrize(edges.concave),
+                               bn, mean_angular=edges.mean_angular, options=split)
+    point_node = hier.base_node[base.patch]
+    tree = PartTree(parent=hier.parent, depth=hier.depth, size=subtree_sizes(hier.parent, point_node),
+                    representative=base.indices[hier.representative], weight=hier.weight,
+                    point_node=point_node)
+    membership = None if hier.membership is None else hier.membership[base.patch]
+    params = {**asdict(options), "n_parts": n_parts, "max_depth": max_depth, "boundary": boundary}
+    return Decomposition(labels=relabel_sequential(point_node), tree=tree, membership=membership,
+                         boundary_mask=hier.fuzzy[base.patch], base_indices=base.indices, patch=base.patch,
+                         normals=normals, params=params)

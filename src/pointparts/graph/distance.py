@@ -1,0 +1,147 @@
+"""Edge distances: the paper's geodesic and angular terms with the concavity test (docs/ALGORITHM.md §4)."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+from scipy.sparse import csr_array
+
+from .._validation import check_float, check_normals, check_option, check_points
+
+__all__ = ["EdgeDistances", "edge_distances", "is_concave"]
+
+
+def is_concave(points_i: np.ndarray, normals_i: np.ndarray, points_j: np.ndarray, normals_j: np.ndarray,
+               *, tol: float = 0.0, rule: str = "either") -> np.ndarray:
+    """Symmetric concavity test of point pairs.
+
+    With outward normals the surface bends away from a convex pair (each point lies below
+    the other's tangent plane) and towards a concave one. ``rule="sum"`` is the test of
+    docs/ALGORITHM.md §4, ``(p_j - p_i) . (N_i - N_j) > tol``, the sum of the two one-sided tests;
+    ``rule="either"`` (default) calls the pair concave when either point lies above the
+    other's tangent plane, ``max((p_j - p_i) . N_i, (p_i - p_j) . N_j) > tol``. Across a
+    crease the two one-sided tests can disagree and their sum can come out convex, letting a
+    shortest path slip through the crease; "either" closes those leaks. Both are symmetric
+    in i and j and agree on spheres.
+
+    Parameters
+    ----------
+    points_i, points_j : (e, 3) float64
+    normals_i, normals_j : (e, 3) float64
+        Unit outward normals.
+    tol : float, default=0
+        Tolerance τ_c; flat pairs count as convex.
+    rule : {"either", "sum"}, default="either"
+
+    Returns
+    -------
+    (e,) bool
+
+    Examples
+    --------
+    >>> p = np.array([[1.0, 0, 0]]); q = np.array([[0.0, 1, 0]])
+    >>> bool(is_concave(p, p, q, q)[0]), bool(is_concave(p, -p, q, -q)[0])
+    (False, True)
+    """
+    check_option(rule, ("either", "sum"), name="concavity")
+    d = points_j - points_i
+    above_i = np.einsum("ij,ij->i", d, normals_i)
+    above_j = -np.einsum("ij,ij->i", d, normals_j)
+    if rule == "sum":
+        return above_i + above_j > tol
+    return np.maximum(above_i, above_j) > tol
+
+
+@dataclass(frozen=True)
+class EdgeDistances:
+    """Distances along the edges of a neighbourhood graph.
+
+    Attributes
+    ----------
+    weights : (m, m) csr_array
+        Edge distance w(i, j) of the paper's eq. (1), on the graph's edges.
+    angular : (m, m) csr_array
+        Angular term η · (1 - N_i · N_j) of eq. (3) on the same edges.
+    concave : (m, m) csr_array of bool
+        True on concave edges.
+    mean_geodesic, mean_angular : float
+        Averages over all edges used to normalise the two terms.
+    """
+
+    weights: csr_array
+    angular: csr_array
+    concave: csr_array
+    mean_geodesic: float
+    mean_angular: float
+
+
+def edge_distances(graph: csr_array, points: np.ndarray, normals: np.ndarray, *, delta: float = 0.02,
+                   eta_convex: float = 0.1, eta_concave: float = 1.0, tol: float = 0.0,
+                   concavity: str = "either") -> EdgeDistances:
+    """Weight the edges of ``graph`` by the paper's eq. (1)-(3).
+
+    ``w(i, j) = δ · geod(i, j) / mean(geod) + (1 - δ) · ang(i, j) / mean(ang)``, with
+    ``geod = ||p_i - p_j||`` and ``ang = η · (1 - N_i · N_j)``, η = ``eta_concave`` on
+    concave pairs and ``eta_convex`` on convex ones.
+
+    Parameters
+    ----------
+    graph : (m, m) csr_array
+        Neighbourhood graph; its stored entries are the edges (values are ignored).
+    points : (m, 3) float64
+    normals : (m, 3) float64
+        Unit outward normals.
+    delta : float, default=0.02
+        Weight δ of the geodesic term.
+    eta_convex, eta_concave : float, default=0.1, 1.0
+        Angular scale η for convex and concave pairs.
+    tol : float, default=0
+        Concavity tolerance τ_c of :func:`is_concave`.
+    concavity : {"either", "sum"}, default="either"
+        Rule of :func:`is_concave`.
+
+    Returns
+    -------
+    EdgeDistances
+
+    References
+    ----------
+    .. [1] S. Katz and A. Tal, "Hierarchical mesh decomposition using fuzzy clustering and
+       cuts", ACM Transactions on Graphics 22(3), 2003.
+    .. [2] H. Laga, H. Takahashi, S. Saito, M. Nakajima, "A multiscale decomposition of
+       point-sampled 3D objects", IPSJ SIG Technical Report 2005-CG-119, 2005.
+
+    Examples
+    --------
+    >>> pts = np.array([[0.0, 0, 0], [1, 0, 0]])
+    >>> nrm = np.array([[0.0, 0, 1], [0, 0, 1]])
+    >>> g = csr_array(np.array([[0.0, 1], [1, 0]]))
+    >>> edge_distances(g, pts, nrm, delta=0.5).weights.toarray().tolist()
+    [[0.0, 0.5], [0.5, 0.0]]
+    """
+    points = check_points(points)
+    normals = check_normals(normals, len(points))
+    delta = check_float(delta, name="delta", low=0.0, high=1.0)
+    eta_convex = check_float(eta_convex, name="eta_convex", low=0.0)
+    eta_concave = check_float(eta_concave, name="eta_concave", low=0.0)
+    coo = csr_array(graph).tocoo()
+    i, j = coo.row, coo.col
+    geod = np.linalg.norm(points[j] - points[i], axis=1)
+    concave = is_concave(points[i], normals[i], points[j], normals[j], tol=tol, rule=concavity)
+    cos = np.clip(np.einsum("ij,ij->i", normals[i], normals[j]), -1.0, 1.0)
+    ang = np.where(concave, eta_concave, eta_convex) * (1.0 - cos)
+    mean_geod = float(geod.mean()) if geod.size else 1.0
+    mean_ang = float(ang.mean()) if ang.size else 0.0
+    weight = delta * geod / max(mean_geod, 1e-300)
+    if mean_ang > 0:
+        weight = weight + (1.0 - delta) * ang / mean_ang
+    # Shortest-path routines drop zero entries: keep every edge strictly positive.
+    weight = np.maximum(weight, 1e-9 * max(float(weight.mean()) if weight.size else 1.0, 1e-300))
+    shape = graph.shape
+
+    def on_edges(values: np.ndarray) -> csr_array:
+        return csr_array((values, (i, j)), shape=shape)
+
+    return EdgeDistances(weights=on_edges(weight), angular=on_edges(ang), concave=on_edges(concave),
+                         mean_geodesic=mean_geod, mean_angular=mean_ang)

@@ -1,0 +1,241 @@
+"""Tests of pointparts.convexity.merge and the convexity pipeline: pieces, merges, the part tree, parts."""
+
+from __future__ import annotations
+
+import warnings
+
+import numpy as np
+import pytest
+from scipy.sparse import csr_array
+
+from pointparts import ConvexityOptions, PartDecomposer, datasets, decompose
+from pointparts.convexity import MergeRule, convexity_decomposition, merge_pieces, over_segment
+from pointparts.errors import InvalidInputError, NotClosedError, PointpartsWarning
+from pointparts.evaluation import rand_index_error
+
+FAST = dict(n_samples=500, resolution=64)
+
+
+def _chain(n: int) -> csr_array:
+    g = csr_array((np.ones(n - 1), (np.arange(n - 1), np.arange(1, n))), shape=(n, n))
+    return csr_array(g + g.T)
+
+
+def test_over_segment_follows_visibility_blocks():
+    vis = np.kron(np.eye(3, dtype=bool), np.ones((6, 6), bool))
+    dist = np.abs(np.subtract.outer(np.arange(18.0), np.arange(18.0)))
+    pieces = over_segment(vis, dist, _chain(18), n_pieces=3)
+    assert rand_index_error(pieces, np.repeat([0, 1, 2], 6)) == 0.0
+
+
+def test_merge_stops_at_a_concave_crease_even_when_convex():
+    """Everything sees everything, but a crease separates pieces {0,1} from {2,3}."""
+    vis = np.ones((8, 8), bool)
+    graph = _chain(8)
+    crease = csr_array((np.array([0.9, 0.9]), (np.array([3, 4]), np.array([4, 3]))), shape=(8, 8))
+    tree = merge_pieces(np.repeat([0, 1, 2, 3], 2), vis, graph, crease, MergeRule(kappa=0.1, measure="union"))
+    assert tree.n_auto == 2
+    # The merge across the crease comes last.
+    assert sorted(tree.merges[-1].tolist()) == [4, 5]
+    assert tree.crease[-1] == pytest.approx(0.9)
+    # Without the crease cue the whole thing is one convex part.
+    assert merge_pieces(np.repeat([0, 1, 2, 3], 2), vis, graph, crease, MergeRule(kappa=1.0)).n_auto == 1
+
+
+def test_merge_stops_at_weak_convexity():
+    vis = np.kron(np.eye(2, dtype=bool), np.ones((4, 4), bool))
+    tree = merge_pieces(np.repeat([0, 1, 2, 3], 2), vis, _chain(8), csr_array((8, 8)),
+                        MergeRule(tau=0.8, measure="union", crease_free=0.0))
+    assert tree.n_auto == 2
+    np.testing.assert_allclose(tree.convexity[-1], 0.5)
+
+
+def test_merge_stops_between_thin_and_thick_pieces():
+    """Everything sees everything and nothing is creased, but pieces {0,1} are three times thicker."""
+    vis = np.ones((8, 8), bool)
+    radius = np.repeat([3.0, 3.0, 1.0, 1.0], 2)
+    pieces = np.repeat([0, 1, 2, 3], 2)
+    tree = merge_pieces(pieces, vis, _chain(8), csr_array((8, 8)), MergeRule(thickness_ratio=2.0),
+                        radius=radius)
+    assert tree.n_auto == 2
+    assert sorted(tree.merges[-1].tolist()) == [4, 5]
+    assert merge_pieces(pieces, vis, _chain(8), csr_array((8, 8)), MergeRule(thickness_ratio=3.5),
+                        radius=radius).n_auto == 1
+    assert merge_pieces(pieces, vis, _chain(8), csr_array((8, 8))).n_auto == 1
+    # Crease-free merges (the two sides of one wall) need closer thickness than convex ones.
+    blind = np.kron(np.eye(2, dtype=bool), np.ones((4, 4), bool))
+    two = np.repeat([0, 1], 4)
+    thicker = np.repeat([1.8, 1.0], 4)
+    wall = MergeRule(crease_free=0.02, thickness_ratio=2.0)
+    assert merge_pieces(two, blind, _chain(8), csr_array((8, 8)), wall, radius=thicker).n_auto == 1
+    narrow = MergeRule(crease_free=0.02, thickness_ratio=2.0, crease_free_thickness_ratio=1.5)
+    assert merge_pieces(two, blind, _chain(8), csr_array((8, 8)), narrow, radius=thicker).n_auto == 2
+    with pytest.raises(InvalidInputError, match="thickness needs a radius"):
+        merge_pieces(pieces, vis, _chain(8), csr_array((8, 8)), MergeRule(thickness_ratio=2.0))
+
+
+def test_boundary_cut_does_not_swallow_a_small_part():
+    """A 7 x 7 patch of a 40 x 40 grid lies almost wholly in the band: the cut must not shrink it away."""
+    from scipy.spatial import cKDTree
+
+    from pointparts.convexity._pipeline import _cut_boundaries
+    from pointparts.graph.neighborhood import symmetrize
+
+    g = np.arange(40) * 0.025
+    xx, yy = np.meshgrid(g, g)
+    pts = np.column_stack([xx.ravel(), yy.ravel(), np.zeros(xx.size)])
+    nrm = np.tile([0.0, 0.0, 1.0], (len(pts), 1))
+    inner = (np.abs(pts[:, 0] - 0.5) < 0.1) & (np.abs(pts[:, 1] - 0.5) < 0.1)
+    node = np.where(inner, 2, 1)
+    nd, ni = cKDTree(pts).query(pts, k=33)
+    rows = np.repeat(np.arange(len(pts)), 8)
+    graph = symmetrize(csr_array((nd[:, 1:9].ravel(), (rows, ni[:, 1:9].ravel())), shape=(len(pts),) * 2))
+    labels, band = _cut_boundaries(pts, nrm, graph, node, ni[:, 1:], np.array([1, 2]))
+    assert band[inner].mean() > 0.9
+    assert np.array_equal(labels[inner], node[inner])
+    assert set(np.unique(labels)) == {1, 2}
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("name", ["dumbbell", "snowman", "cross", "ellipsoid"])
+def test_recovers_parts_of_synthetic_shapes(name):
+    shape = datasets.make_shape(name, n_points=4000, random_state=0)
+    result = convexity_decomposition(shape.points, shape.normals, **FAST)
+    assert result.n_parts == shape.n_parts
+    assert rand_index_error(result.labels, shape.labels) < 0.05
+
+
+@pytest.mark.slow
+def test_exact_part_count_and_tree_contract(dumbbell):
+    result = convexity_decomposition(dumbbell.points, dumbbell.normals, n_parts=2, **FAST)
+    tree = result.tree
+    assert result.n_parts == 2
+    assert tree.size[0] == len(dumbbell.points)
+    for node in range(1, tree.n_nodes):
+        assert tree.depth[node] == tree.depth[tree.parent[node]] + 1
+    for node in np.flatnonzero(np.isin(np.arange(tree.n_nodes), tree.parent)):
+        assert tree.size[tree.children(node)].sum() == tree.size[node]
+    assert (0 <= tree.weight).all() and (tree.weight <= 1).all()
+    assert result.labels_at_depth(0).max() == 0
+    assert result.level_labels().shape == (tree.max_depth + 1, len(dumbbell.points))
+    assert tree.representative.max() < len(dumbbell.points)
+    # The merge order is the tree: three parts refine two.
+    finer = convexity_decomposition(dumbbell.points, dumbbell.normals, n_parts=3, **FAST)
+    table = np.zeros((2, 3), int)
+    np.add.at(table, (result.labels, finer.labels), 1)
+    assert ((table > 20).sum(axis=0) == 1).all()
+
+
+@pytest.mark.slow
+def test_deterministic_and_invariant(l_shape):
+    a = convexity_decomposition(l_shape.points, l_shape.normals, **FAST)
+    b = convexity_decomposition(l_shape.points, l_shape.normals, **FAST)
+    assert (a.labels == b.labels).all()
+    moved = convexity_decomposition(l_shape.points * 2.5 + 3.0, l_shape.normals, **FAST)
+    assert rand_index_error(moved.labels, a.labels) < 0.02
+    perm = np.random.default_rng(3).permutation(len(l_shape.points))
+    shuffled = convexity_decomposition(l_shape.points[perm], l_shape.normals[perm], **FAST)
+    assert rand_index_error(shuffled.labels, a.labels[perm]) < 0.05
+
+
+@pytest.mark.slow
+def test_large_cloud_is_decomposed_on_a_subset_and_every_point_labelled():
+    shape = datasets.dumbbell(6000, random_state=1)
+    full = convexity_decomposition(shape.points, shape.normals, **FAST)
+    sub = convexity_decomposition(shape.points, shape.normals, max_points=2000, **FAST)
+    assert sub.params["max_points"] == 2000 and sub.labels.shape == (6000,)
+    assert sub.n_parts == full.n_parts == shape.n_parts
+    assert rand_index_error(sub.labels, shape.labels) < 0.05
+    tree = sub.tree
+    assert tree.size[0] == 6000 and np.array_equal(np.bincount(tree.point_node, minlength=tree.n_nodes)[
+        tree.leaves()], tree.size[tree.leaves()])
+    # Representatives and samples index the full cloud, and lie in their own parts.
+    assert np.array_equal(tree.point_node[tree.representative[tree.leaves()]], tree.leaves())
+    assert sub.base_indices.max() < 6000 and sub.membership.shape[0] == 6000
+    perm = np.random.default_rng(4).permutation(6000)
+    shuffled = convexity_decomposition(shape.points[perm], shape.normals[perm], max_points=2000, **FAST)
+    assert rand_index_error(shuffled.labels, sub.labels[perm]) < 0.01
+
+
+def test_open_cloud_raises_and_decompose_falls_back(flat_plane):
+    with pytest.raises(NotClosedError, match="does not enclose a volume"):
+        convexity_decomposition(flat_plane.points, flat_plane.normals, **FAST)
+    with pytest.raises(NotClosedError):
+        decompose(flat_plane.points, flat_plane.normals, fallback=None)
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always")
+        result = decompose(flat_plane.points, flat_plane.normals, method="convexity")
+    assert any(issubclass(w.category, PointpartsWarning) and "not enclose" in str(w.message) for w in caught)
+    assert result.params["method"] == "fuzzy" and result.params["fell_back_from"] == "convexity"
+    assert result.labels.shape == (len(flat_plane.points),)
+
+
+@pytest.mark.slow
+def test_decompose_dispatch_and_estimator(dumbbell):
+    result = decompose(dumbbell.points, dumbbell.normals, method="convexity")
+    assert result.params["method"] == "convexity"
+    assert rand_index_error(result.labels, dumbbell.labels) < 0.05
+    labels = PartDecomposer(n_parts=2, method="convexity").fit_predict(dumbbell.points, dumbbell.normals)
+    assert labels.max() == 1
+    without = decompose(dumbbell.points, method="convexity")  # normals estimated
+    assert rand_index_error(without.labels, dumbbell.labels) < 0.1
+
+
+def test_convexity_options_reach_the_method(dumbbell):
+    options = ConvexityOptions(thickness_ratio=None, tau=0.8, n_samples=400)
+    result = decompose(dumbbell.points, dumbbell.normals, method=options)
+    assert result.options == options
+    assert [result.params[k] for k in ("thickness_ratio", "tau", "n_samples")] == [None, 0.8, 400]
+    direct = convexity_decomposition(dumbbell.points, dumbbell.normals, thickness_ratio=None, tau=0.8,
+                                     n_samples=400)
+    assert np.array_equal(result.labels, direct.labels)
+    estimator = PartDecomposer(method=ConvexityOptions(n_samples=400))
+    assert estimator.get_params()["method__n_samples"] == 400
+    assert estimator.fit(dumbbell.points, dumbbell.normals).result_.params["n_samples"] == 400
+    with pytest.raises(InvalidInputError, match="convexity has no option 'taus'"):
+        ConvexityOptions().replace(taus=0.8)
+    with pytest.raises(InvalidInputError, match=r"convexity.tau must be a number in \[0, 1\], got 1.5"):
+        ConvexityOptions(tau=1.5)
+
+
+def test_old_keywords_still_work_with_a_warning(dumbbell):
+    """pointparts < 0.2: convexity_options and the old names of the convexity options."""
+    options = ConvexityOptions(thickness_ratio=None, n_samples=400)
+    new = decompose(dumbbell.points, dumbbell.normals, method=options)
+    with pytest.warns(DeprecationWarning):
+        old = decompose(dumbbell.points, dumbbell.normals,
+                        convexity_options={"thickness": None, "n_samples": 400})
+    assert np.array_equal(old.labels, new.labels)
+    with pytest.warns(DeprecationWarning, match="'smooth' is now 'crease_free'"):
+        assert ConvexityOptions().replace(smooth=0.05).crease_free == 0.05
+    with pytest.raises(InvalidInputError, match="must be a dict"), pytest.warns(DeprecationWarning):
+        decompose(dumbbell.points, dumbbell.normals, convexity_options=[("tau", 0.8)])
+
+
+def test_errors(dumbbell):
+    with pytest.raises(InvalidInputError, match="method"):
+        decompose(dumbbell.points, dumbbell.normals, method="convex")
+    with pytest.raises(InvalidInputError, match="normals"):
+        convexity_decomposition(dumbbell.points, dumbbell.normals[:5])
+    with pytest.raises(InvalidInputError, match="boundary"):
+        convexity_decomposition(dumbbell.points, dumbbell.normals, boundary="none")
+
+
+@pytest.mark.slow
+def test_max_depth_flattens_the_tree_and_membership_is_first_split():
+    shape = datasets.cross(4000, random_state=0)
+    deep = convexity_decomposition(shape.points, shape.normals, n_parts=5, **FAST)
+    flat = convexity_decomposition(shape.points, shape.normals, n_parts=5, max_depth=1, **FAST)
+    assert deep.max_depth > 1 and flat.max_depth == 1
+    assert flat.n_parts == 5 and rand_index_error(flat.labels, deep.labels) == 0.0
+    assert len(flat.tree.children(0)) == 5
+    assert flat.membership.shape == (4000, 5)
+    np.testing.assert_allclose(flat.membership.sum(axis=1), 1.0)
+    # The paper's membership (1 / distance to each child's representative): soft, and mostly
+    # agreeing with the first level's labels; each representative belongs to its own part.
+    level = flat.labels_at_depth(1)
+    assert rand_index_error(flat.membership.argmax(axis=1), level) < 0.1
+    assert ((flat.membership > 0.05) & (flat.membership < 0.95)).any()
+    reps = flat.tree.representative[flat.tree.children(0)]
+    np.testing.assert_allclose(flat.membership[reps].max(axis=1), 1.0, atol=1e-6)
+    assert np.array_equal(flat.membership[reps].argmax(axis=1), np.arange(5))

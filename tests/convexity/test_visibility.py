@@ -1,0 +1,98 @@
+"""Tests of pointparts.convexity.visibility: farthest-point samples and lines of sight."""
+
+from __future__ import annotations
+
+import time
+
+import numpy as np
+import pytest
+
+from pointparts import datasets
+from pointparts.convexity.inside import OccupancyGrid, occupancy_grid
+from pointparts.convexity.visibility import farthest_point_samples, segment_visibility, visibility_matrix
+from pointparts.errors import InvalidInputError
+
+
+def _l_grid() -> OccupancyGrid:
+    """Cells of an L: the row y = 0 and the column x = 0 of a 9 x 9 slab, 3 cells thick in z."""
+    occ = np.zeros((9, 9, 3), dtype=bool)
+    occ[:, 0:2, :] = True
+    occ[0:2, :, :] = True
+    return OccupancyGrid(origin=np.zeros(3), cell=1.0, occupied=occ, shell=occ, closed=True, ambiguity=0.0)
+
+
+def test_l_of_cells_hand_made():
+    grid = _l_grid()
+    tip_x, corner, tip_y = [8.0, 0.5, 1], [0.5, 0.5, 1], [0.5, 8.0, 1]
+    a = np.array([tip_x, tip_x, corner, [4.0, 0.0, 1]])
+    b = np.array([corner, tip_y, tip_y, [0.0, 4.0, 1]])
+    # Along an arm: visible; tip to tip across the missing quadrant: not; the short diagonal
+    # (4, 0) - (0, 4) passes (2, 2), outside the arms.
+    assert segment_visibility(grid, a, b).tolist() == [True, False, True, False]
+
+
+def test_matrix_symmetric_with_true_diagonal():
+    grid = _l_grid()
+    pts = np.array([[8.0, 0.5, 1], [0.5, 0.5, 1], [0.5, 8.0, 1], [5.0, 1.0, 1]])
+    vis = visibility_matrix(grid, pts)
+    assert (vis == vis.T).all() and vis.diagonal().all()
+    assert vis.astype(int).tolist() == [[1, 1, 0, 1], [1, 1, 1, 1], [0, 1, 1, 0], [1, 1, 0, 1]]
+
+
+def test_matches_brute_force_walk(rng):
+    occ = np.ones((16, 16, 16), dtype=bool)
+    for _ in range(6):  # a few solid blocks of free cells
+        x, y, z = rng.integers(0, 13, 3)
+        occ[x:x + 3, y:y + 3, z:z + 3] = False
+    grid = OccupancyGrid(origin=np.zeros(3), cell=1.0, occupied=occ, shell=occ, closed=True, ambiguity=0.0)
+    cells = np.argwhere(occ)
+    pts = cells[rng.choice(len(cells), 60, replace=False)].astype(float)
+    vis = visibility_matrix(grid, pts)
+    i, j = np.triu_indices(60, 1)
+    brute = np.ones(len(i), dtype=bool)
+    for t in np.linspace(0, 1, 200):
+        q = np.rint(pts[i] + t * (pts[j] - pts[i])).astype(int)
+        brute &= occ[q[:, 0], q[:, 1], q[:, 2]]
+    # Sphere tracing takes steps of one cell and may cut a corner the dense walk catches.
+    agree = (vis[i, j] == brute).mean()
+    assert agree > 0.97
+
+
+def test_dumbbell_ends_cannot_see_each_other(dumbbell):
+    grid = occupancy_grid(dumbbell.points, dumbbell.normals, resolution=64)
+    idx = farthest_point_samples(dumbbell.points, 400)
+    vis = visibility_matrix(grid, dumbbell.points[idx])
+    lab = dumbbell.labels[idx]
+    names = dumbbell.part_names
+    ends = [names.index("left_ball"), names.index("right_ball")]
+    a, b = (lab == ends[0]), (lab == ends[1])
+    # Within one sphere nearly all pairs see each other; across the two spheres few do.
+    assert vis[np.ix_(a, a)].mean() > 0.9
+    assert vis[np.ix_(a, b)].mean() < 0.1
+
+
+def test_farthest_point_samples_spread(sphere):
+    pts, _ = sphere
+    idx = farthest_point_samples(pts, 100)
+    assert len(np.unique(idx)) == 100
+    d = np.linalg.norm(pts[idx][:, None] - pts[idx][None], axis=2) + np.eye(100) * 9
+    # 100 even samples on the unit sphere are about 0.35 apart; none are close together.
+    assert d.min() > 0.2
+    assert farthest_point_samples(pts, 5000).size == len(pts)
+
+
+def test_speed_of_a_thousand_samples():
+    shape = datasets.quadruped(20000, random_state=0)
+    grid = occupancy_grid(shape.points, shape.normals)
+    pts = shape.points[farthest_point_samples(shape.points, 1000)]
+    start = time.perf_counter()
+    visibility_matrix(grid, pts)
+    assert time.perf_counter() - start < 5.0  # about 0.3 s when the machine is idle
+
+
+def test_errors():
+    grid = _l_grid()
+    with pytest.raises(InvalidInputError, match="same shape"):
+        segment_visibility(grid, np.zeros((2, 3)), np.zeros((3, 3)))
+    with pytest.raises(InvalidInputError, match="n_samples"):
+        farthest_point_samples(np.zeros((4, 3)), 0)

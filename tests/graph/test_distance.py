@@ -1,0 +1,180 @@
+"""Tests of distance: the concavity test and the edge distances of eq. (1)-(3)."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+from scipy.sparse import csr_array
+
+from pointparts.errors import InvalidInputError
+from pointparts.graph.distance import edge_distances, is_concave
+from pointparts.graph.neighborhood import knn_graph
+
+RULES = ("either", "sum")
+S60, C60 = np.sin(np.pi / 3), 0.5  # a normal tilted by 60 degrees: 1 - cos = 0.5
+
+
+def edge_graph(n: int, edges: list[tuple[int, int]]) -> csr_array:
+    rows, cols = np.array(edges).T
+    return csr_array((np.ones(len(edges)), (rows, cols)), shape=(n, n))
+
+
+def sphere_edges(sphere):
+    points, normals = sphere
+    coo = knn_graph(points, n_neighbors=10).tocoo()
+    return points, normals, coo.row, coo.col
+
+
+@pytest.mark.parametrize("rule", RULES)
+def test_sphere_outward_normals_every_pair_convex(sphere, rule):
+    points, normals, i, j = sphere_edges(sphere)
+    assert not is_concave(points[i], normals[i], points[j], normals[j], rule=rule).any()
+    edges = edge_distances(knn_graph(points, n_neighbors=10), points, normals, concavity=rule)
+    assert edges.concave.nnz == len(i)  # every edge is stored ...
+    assert not edges.concave.data.any()  # ... and none is concave
+
+
+@pytest.mark.parametrize("rule", RULES)
+def test_sphere_inward_normals_every_pair_concave(sphere, rule):
+    points, normals, i, j = sphere_edges(sphere)
+    inward = -normals
+    assert is_concave(points[i], inward[i], points[j], inward[j], rule=rule).all()
+    edges = edge_distances(knn_graph(points, n_neighbors=10), points, inward, concavity=rule,
+                           eta_concave=1.0, eta_convex=0.1)
+    assert edges.concave.data.all()
+    # Every edge is concave, so its angular term uses eta_concave = 1: exactly 1 - N_i . N_j.
+    coo = edges.angular.tocoo()
+    cos = np.einsum("ij,ij->i", inward[coo.row], inward[coo.col])
+    np.testing.assert_allclose(coo.data, 1.0 - cos, rtol=1e-12, atol=1e-15)
+
+
+@pytest.mark.parametrize("rule", RULES)
+def test_concavity_is_symmetric(rng, rule):
+    pi, pj = rng.normal(size=(500, 3)), rng.normal(size=(500, 3))
+    ni, nj = rng.normal(size=(500, 3)), rng.normal(size=(500, 3))
+    forward = is_concave(pi, ni, pj, nj, rule=rule)
+    np.testing.assert_array_equal(forward, is_concave(pj, nj, pi, ni, rule=rule))
+    assert 0 < forward.sum() < len(forward)  # random pairs: both outcomes occur
+
+
+def test_rules_differ_across_a_crease_and_ties_are_convex():
+    # p_j lies 0.05 above p_i's tangent plane (above_i = +0.05) while p_i lies 0.05 below
+    # p_j's (above_j = -0.05): "either" calls the pair concave, "sum" gets 0, not > 0: convex.
+    pi, ni = np.array([[0.0, 0, 0]]), np.array([[0.0, 0, 1]])
+    pj, nj = np.array([[1.0, 0, 0.05]]), np.array([[0.0, 0, 1]])
+    assert bool(is_concave(pi, ni, pj, nj, rule="either")[0]) is True
+    assert bool(is_concave(pi, ni, pj, nj, rule="sum")[0]) is False
+    # A tolerance above the offset makes the pair convex for "either" too.
+    assert bool(is_concave(pi, ni, pj, nj, rule="either", tol=0.06)[0]) is False
+    # Coplanar pair with equal normals: both tests are 0, a tie: convex under both rules.
+    flat = np.array([[1.0, 0, 0]])
+    for rule in RULES:
+        assert bool(is_concave(pi, ni, flat, ni, rule=rule)[0]) is False
+
+
+def test_edge_weight_of_eq1_on_a_two_edge_graph():
+    # Edge 0 -> 1: flat, length 1 (ang = 0). Edge 1 -> 2: length 2, normal of 2 tilted 60
+    # degrees away from 1 (a convex ridge): ang = eta_convex (1 - cos 60) = 0.1 * 0.5 = 0.05.
+    # mean geod = 1.5, mean ang = 0.025, delta = 0.02:
+    #   w(0, 1) = 0.02 * 1 / 1.5 + 0.98 * 0 / 0.025    = 0.0133333...
+    #   w(1, 2) = 0.02 * 2 / 1.5 + 0.98 * 0.05 / 0.025 = 0.0266666... + 1.96
+    points = np.array([[0.0, 0, 0], [1, 0, 0], [3, 0, 0]])
+    normals = np.array([[0.0, 0, 1], [0, 0, 1], [S60, 0, C60]])
+    edges = edge_distances(edge_graph(3, [(0, 1), (1, 2)]), points, normals)
+    assert edges.weights.nnz == 2
+    np.testing.assert_allclose(edges.weights[0, 1], 0.02 / 1.5, rtol=1e-12)
+    np.testing.assert_allclose(edges.weights[1, 2], 0.04 / 1.5 + 1.96, rtol=1e-12)
+    np.testing.assert_allclose(edges.angular[1, 2], 0.05, rtol=1e-12)
+    np.testing.assert_allclose([edges.mean_geodesic, edges.mean_angular], [1.5, 0.025], rtol=1e-12)
+    assert edges.concave.toarray().sum() == 0
+
+
+def ridge_and_valley():
+    """Two unit edges bending by 60 degrees: 0 -> 1 convex (a ridge), 2 -> 3 concave (a valley)."""
+    points = np.array([[0.0, 0, 0], [1, 0, 0], [0, 5, 0], [1, 5, 0]])
+    normals = np.array([[0.0, 0, 1], [S60, 0, C60], [0, 0, 1], [-S60, 0, C60]])
+    return edge_graph(4, [(0, 1), (2, 3)]), points, normals
+
+
+def test_eta_concave_and_eta_convex_scale_the_angular_term():
+    graph, points, normals = ridge_and_valley()
+    # Defaults: ang = [0.1 * 0.5, 1.0 * 0.5] = [0.05, 0.5], mean 0.275, mean geod 1:
+    #   w(0, 1) = 0.02 + 0.98 * 0.05 / 0.275,  w(2, 3) = 0.02 + 0.98 * 0.5 / 0.275.
+    edges = edge_distances(graph, points, normals)
+    np.testing.assert_array_equal(edges.concave.toarray()[[0, 2], [1, 3]], [False, True])
+    np.testing.assert_allclose([edges.angular[0, 1], edges.angular[2, 3]], [0.05, 0.5], rtol=1e-12)
+    np.testing.assert_allclose([edges.weights[0, 1], edges.weights[2, 3]],
+                               [0.02 + 0.98 * 0.05 / 0.275, 0.02 + 0.98 * 0.5 / 0.275], rtol=1e-12)
+    # Equal etas: the ridge and the valley cost the same.
+    same = edge_distances(graph, points, normals, eta_convex=1.0, eta_concave=1.0)
+    np.testing.assert_allclose(same.weights[0, 1], same.weights[2, 3], rtol=1e-12)
+    np.testing.assert_allclose(same.weights[0, 1], 1.0, rtol=1e-12)  # 0.02 + 0.98 * 0.5 / 0.5
+    # eta_convex = 0: the ridge costs only its geodesic term.
+    free = edge_distances(graph, points, normals, eta_convex=0.0)
+    np.testing.assert_allclose([free.weights[0, 1], free.weights[2, 3]], [0.02, 0.02 + 0.98 * 2.0],
+                               rtol=1e-12)
+    # Doubling eta_concave doubles the valley's angular term and leaves the ridge's alone.
+    steep = edge_distances(graph, points, normals, eta_concave=2.0)
+    np.testing.assert_allclose([steep.angular[0, 1], steep.angular[2, 3]], [0.05, 1.0], rtol=1e-12)
+    assert steep.weights[2, 3] / steep.weights[0, 1] > edges.weights[2, 3] / edges.weights[0, 1]
+
+
+def test_delta_one_is_pure_euclidean_length():
+    points = np.array([[0.0, 0, 0], [1, 0, 0], [3, 0, 0]])
+    normals = np.array([[0.0, 0, 1], [0, 0, 1], [-S60, 0, C60]])
+    edges = edge_distances(edge_graph(3, [(0, 1), (1, 2)]), points, normals, delta=1.0)
+    np.testing.assert_allclose([edges.weights[0, 1], edges.weights[1, 2]], [1 / 1.5, 2 / 1.5], rtol=1e-12)
+
+
+def test_all_weights_strictly_positive(sphere, flat_plane):
+    points, normals = sphere
+    graph = knn_graph(points, n_neighbors=8)
+    assert np.all(edge_distances(graph, points, normals).weights.data > 0)
+    # A flat plane with delta = 0: every term is zero, the floor keeps every edge.
+    p, n = flat_plane.points, flat_plane.normals
+    flat = edge_distances(knn_graph(p, n_neighbors=6), p, n, delta=0.0)
+    assert flat.weights.nnz == len(p) * 6
+    assert np.all(flat.weights.data > 0)
+    # Coincident points with equal normals: zero length and zero angle, still positive.
+    twin = edge_distances(edge_graph(2, [(0, 1), (1, 0)]), np.zeros((2, 3)), np.tile([0.0, 0, 1], (2, 1)))
+    assert twin.weights.nnz == 2 and np.all(twin.weights.data > 0)
+
+
+def test_inputs_not_modified(sphere):
+    points, normals = sphere  # read-only arrays: any write would raise
+    edge_distances(knn_graph(points, n_neighbors=5), points, normals)
+
+
+@pytest.mark.parametrize(
+    ("kwargs", "match"),
+    [
+        (dict(delta=1.5), r"delta must be a finite number in \[0.0, 1.0\], got 1.5"),
+        (dict(delta=-0.1), "delta must be"),
+        (dict(delta="big"), "delta must be a number"),
+        (dict(eta_convex=-1.0), "eta_convex must be"),
+        (dict(eta_concave=float("nan")), "eta_concave must be"),
+        (dict(concavity="both"), r"concavity must be one of 'either', 'sum', got 'both'"),
+    ],
+)
+def test_bad_options(kwargs, match):
+    graph, points, normals = ridge_and_valley()
+    with pytest.raises(InvalidInputError, match=match):
+        edge_distances(graph, points, normals, **kwargs)
+
+
+def test_bad_arrays():
+    graph, points, normals = ridge_and_valley()
+    with pytest.raises(InvalidInputError, match=r"normals must have one row per point \(4\), got 3"):
+        edge_distances(graph, points, normals[:3])
+    zero = normals.copy()
+    zero[2] = 0.0
+    with pytest.raises(InvalidInputError, match="normals has 1 zero-length rows, first at index 2"):
+        edge_distances(graph, points, zero)
+    with pytest.raises(InvalidInputError, match=r"points must have shape \(n, 3\), got \(4, 2\)"):
+        edge_distances(graph, points[:, :2], normals)
+
+
+def test_is_concave_bad_rule():
+    p = np.zeros((1, 3))
+    with pytest.raises(InvalidInputError, match="concavity must be one of 'either', 'sum', got 'max'"):
+        is_concave(p, p, p, p, rule="max")
