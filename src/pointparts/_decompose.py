@@ -23,6 +23,7 @@ from . import fuzzy as _fuzzy  # noqa: F401  (registers the method)
 from ._options import METHODS, MethodOptions, resolve_method
 from ._validation import (
     MIN_POINTS,
+    check_colors,
     check_int,
     check_normals,
     check_option,
@@ -76,6 +77,7 @@ def decompose(
     points: Any,
     normals: Any = None,
     *,
+    colors: Any = None,
     method: str | MethodOptions = "convexity",
     n_parts: int | None = None,
     max_depth: int | None = None,
@@ -95,6 +97,9 @@ def decompose(
         Point positions (any float dtype); n >= 10.
     normals : (n, 3) array-like, optional
         Outward normals; estimated from the points (PCA, oriented by a spanning tree) when omitted.
+    colors : (n, 3) array-like, optional
+        Colours (0..1, or 0..255 integers), for a method that reads them (the fuzzy method's
+        ``color_weight``).
     method : {"convexity", "fuzzy"} or options object, default="convexity"
         A registered method by name, with its default options, or its options object
         (``ConvexityOptions(tau=0.8)``, ``FuzzyOptions(delta=0.1)``). "convexity": parts by
@@ -159,6 +164,7 @@ def decompose(
     normals_given = normals is not None
     if normals_given:
         normals = check_normals(normals, len(points))
+    colors = None if colors is None else check_colors(colors, len(points))
     options = resolve_method(method)
     fallback_options = None if fallback is None else resolve_method(fallback, name="fallback")
     if deprecated:
@@ -173,7 +179,8 @@ def decompose(
     if check_int(n_jobs, name="n_jobs", allow_none=True) == 0:
         msg = "n_jobs must be a positive number of processes, -1 (all cores) or None, got 0"
         raise InvalidInputError(msg)
-    common = dict(n_parts=n_parts, max_depth=max_depth, boundary=boundary, rng=rng, n_jobs=n_jobs)
+    common = dict(n_parts=n_parts, max_depth=max_depth, boundary=boundary, rng=rng, n_jobs=n_jobs,
+                  colors=colors)
     local, _, _ = unit_frame(points)
 
     with _stages(progress) as stage:
@@ -297,16 +304,16 @@ class PartDecomposer:
         changed = {k: v for k, v in self.get_params(deep=False).items() if v != defaults[k]}
         return "PartDecomposer(" + ", ".join(f"{k}={v!r}" for k, v in changed.items()) + ")"
 
-    def fit(self, points: Any, normals: Any = None) -> PartDecomposer:
-        """Decompose ``points`` (n, 3) with optional ``normals`` (n, 3); return self."""
-        self.result_ = decompose(points, normals, **self.get_params(deep=False))
+    def fit(self, points: Any, normals: Any = None, colors: Any = None) -> PartDecomposer:
+        """Decompose ``points`` (n, 3) with optional ``normals`` and ``colors`` (n, 3); return self."""
+        self.result_ = decompose(points, normals, colors=colors, **self.get_params(deep=False))
         self.labels_ = self.result_.labels
         self.hierarchy_ = self.result_.tree
         return self
 
-    def fit_predict(self, points: Any, normals: Any = None) -> np.ndarray:
+    def fit_predict(self, points: Any, normals: Any = None, colors: Any = None) -> np.ndarray:
         """Fit and return the labels (n,) int64."""
-        return self.fit(points, normals).labels_
+        return self.fit(points, normals, colors).labels_
 
     def __getattr__(self, name: str) -> Any:
         if name in ("labels_", "hierarchy_", "result_"):

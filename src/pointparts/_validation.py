@@ -62,6 +62,18 @@ def check_normals(normals: Any, n_points: int, *, name: str = "normals") -> np.n
     return arr / length[:, None]
 
 
+def check_colors(colors: Any, n_points: int, *, name: str = "colors") -> np.ndarray:
+    """Return ``colors`` as (n, 3) float64 in [0, 1] (integers 0..255 are scaled), or raise."""
+    arr = check_points(colors, name=name)
+    if arr.shape[0] != n_points:
+        msg = f"{name} must have one row per point ({n_points}), got {arr.shape[0]}"
+        raise InvalidInputError(msg)
+    if arr.size and (arr.min() < 0 or arr.max() > 255):
+        msg = f"{name} must lie in [0, 1] or [0, 255], got values in [{arr.min():g}, {arr.max():g}]"
+        raise InvalidInputError(msg)
+    return arr / 255.0 if arr.size and arr.max() > 1.0 else arr
+
+
 def check_labels(labels: Any, n_points: int | None = None, *, name: str = "labels") -> np.ndarray:
     """Return ``labels`` as a (n,) int64 array, or raise."""
     arr = np.asarray(labels)

@@ -300,7 +300,8 @@ def _decompose_file(args: argparse.Namespace, source: Path, outputs: dict[str, P
         raise InvalidInputError(msg)
     from ._decompose import decompose
 
-    result = decompose(data.points, data.normals, progress=not args.quiet, **_method_kwargs(args))
+    result = decompose(data.points, data.normals, colors=data.colors, progress=not args.quiet,
+                       **_method_kwargs(args))
     seconds = time.perf_counter() - start
     if outputs.get("output") is not None:
         write_result_points(outputs["output"], data, result, overwrite=args.overwrite)

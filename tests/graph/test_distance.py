@@ -178,3 +178,32 @@ def test_is_concave_bad_rule():
     p = np.zeros((1, 3))
     with pytest.raises(InvalidInputError, match="concavity must be one of 'either', 'sum', got 'max'"):
         is_concave(p, p, p, p, rule="max")
+
+
+def test_surface_variation_lengthens_the_angular_term_of_rough_pairs():
+    # ridge_and_valley: ang = 0.05 (convex ridge) and 0.5 (concave valley). sigma = 0.1, 0.3 on
+    # the ridge's ends and 0 on the valley's, gamma = 2: the ridge's term becomes
+    # 0.05 * (1 + 2 * (0.1 + 0.3) / 2) = 0.07, the valley's stays 0.5; their mean is 0.285.
+    graph, points, normals = ridge_and_valley()
+    edges = edge_distances(graph, points, normals, variation=np.array([0.1, 0.3, 0.0, 0.0]),
+                           variation_weight=2.0)
+    np.testing.assert_allclose(edges.weights[0, 1], 0.02 + 0.98 * 0.07 / 0.285, rtol=1e-12)
+    np.testing.assert_allclose(edges.weights[2, 3], 0.02 + 0.98 * 0.5 / 0.285, rtol=1e-12)
+    np.testing.assert_allclose([edges.angular[0, 1], edges.angular[2, 3]], [0.05, 0.5], rtol=1e-12)
+    plain = edge_distances(graph, points, normals, variation=np.zeros(4), variation_weight=2.0)
+    default = edge_distances(graph, points, normals)
+    np.testing.assert_array_equal(plain.weights.toarray(), default.weights.toarray())
+
+
+def test_colour_term_adds_the_colour_difference():
+    # A flat line of unit edges (no angular term); colours black, black, red: col = 0 and 1,
+    # mean 0.5, epsilon = 0.5: w(0, 1) = 0.02 * 1 / 1 = 0.02, w(1, 2) = 0.02 + 0.5 * 1 / 0.5 = 1.02.
+    points = np.array([[0.0, 0, 0], [1, 0, 0], [2, 0, 0]])
+    normals = np.tile([0.0, 0, 1], (3, 1))
+    colors = np.array([[0.0, 0, 0], [0, 0, 0], [1, 0, 0]])
+    edges = edge_distances(edge_graph(3, [(0, 1), (1, 2)]), points, normals, colors=colors, color_weight=0.5)
+    np.testing.assert_allclose([edges.weights[0, 1], edges.weights[1, 2]], [0.02, 1.02], rtol=1e-12)
+    with pytest.raises(InvalidInputError, match="color_weight > 0 needs a colour per point"):
+        edge_distances(edge_graph(3, [(0, 1)]), points, normals, color_weight=0.5)
+    with pytest.raises(InvalidInputError, match="variation_weight > 0 needs a surface variation"):
+        edge_distances(edge_graph(3, [(0, 1)]), points, normals, variation_weight=1.0)

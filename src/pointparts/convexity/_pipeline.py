@@ -169,8 +169,11 @@ def convexity_decomposition(
 
 def run(points: np.ndarray, normals: np.ndarray, options: ConvexityOptions, *, n_parts: int | None,
         max_depth: int | None, boundary: str, rng: np.random.Generator, n_jobs: int | None = None,
-        stage: Callable[[str], Any] | None = None) -> Decomposition:
-    """The method on valid input in the unit frame (the registry's entry; see :class:`pointparts.Method`)."""
+        colors: np.ndarray | None = None, stage: Callable[[str], Any] | None = None) -> Decomposition:
+    """The method on valid input in the unit frame (the registry's entry; see :class:`pointparts.Method`).
+
+    ``n_jobs`` and ``colors`` are not read: the method has no parallel stage and no colour cue.
+    """
     stage = stage or (lambda name: nullcontext())
     all_points, all_normals, keep = points, normals, None
     if len(points) > options.max_points:

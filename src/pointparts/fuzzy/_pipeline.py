@@ -12,6 +12,7 @@ import numpy as np
 from .._options import Boolean, Interval, MethodOptions, OneOf, option
 from .._validation import (
     MIN_POINTS,
+    check_colors,
     check_int,
     check_normals,
     check_option,
@@ -22,7 +23,7 @@ from .._validation import (
 from ..graph.distance import edge_distances
 from ..graph.geodesic import geodesic_distances
 from ..graph.neighborhood import delaunay_graph, knn_graph, symmetrize
-from ..normals import estimate_normals
+from ..normals import estimate_normals, surface_variation
 from ..result import Decomposition, PartTree, relabel_sequential, subtree_sizes
 from .hierarchy import SplitOptions, build_hierarchy
 from .simplify import simplify
@@ -34,7 +35,9 @@ __all__ = ["FuzzyOptions", "fuzzy_decomposition"]
 class FuzzyOptions(MethodOptions):
     """Options of ``method="fuzzy"``: Laga et al. 2005 after Katz and Tal 2003 (see the README).
 
-    The paper's symbols: δ (``delta``), η (``eta_convex``, ``eta_concave``).
+    The paper's symbols: δ (``delta``), η (``eta_convex``, ``eta_concave``); γ
+    (``variation_weight``) and ε (``color_weight``) weigh the surface-variation and colour
+    terms, which the paper names but does not use (both off by default; docs/BENCHMARK.md).
     """
 
     method = "fuzzy"
@@ -67,6 +70,12 @@ class FuzzyOptions(MethodOptions):
                                   "Katz & Tal's average-distance stabiliser of the memberships")
     max_parts: int = option(20, Interval(int, 1),
                             "cap on the number of parts when it is chosen automatically")
+    variation_weight: float = option(0.0, Interval(float, 0.0),
+                                     "γ: the angular term times (1 + γ · mean surface variation of the "
+                                     "pair), the abstract's surface-variation term (0: off)", symbol="γ")
+    color_weight: float = option(0.0, Interval(float, 0.0),
+                                 "ε: weight of the colour difference in the edge distance, where the cloud "
+                                 "has colours (0: off)", symbol="ε")
 
 
 def fuzzy_decomposition(
@@ -74,6 +83,7 @@ def fuzzy_decomposition(
     normals: Any = None,
     options: FuzzyOptions | None = None,
     *,
+    colors: Any = None,
     n_parts: int | None = None,
     max_depth: int | None = None,
     boundary: str = "mincut",
@@ -95,6 +105,8 @@ def fuzzy_decomposition(
         Outward normals; estimated by PCA and oriented when omitted.
     options : FuzzyOptions, optional
         The method's options; ``FuzzyOptions()`` by default.
+    colors : (n, 3) array-like, optional
+        Colours (0..1, or 0..255 integers), read when ``color_weight > 0``.
     n_parts : int, optional
         Exact number of final parts; by default chosen by the stopping rules.
     max_depth : int, optional
@@ -137,13 +149,14 @@ def fuzzy_decomposition(
     local, _, _ = unit_frame(points)
     if normals is None:
         normals = estimate_normals(local)
+    colors = None if colors is None else check_colors(colors, len(points))
     return run(local, normals, options, n_parts=n_parts, max_depth=max_depth, boundary=boundary, rng=rng,
-               n_jobs=n_jobs)
+               n_jobs=n_jobs, colors=colors)
 
 
 def run(points: np.ndarray, normals: np.ndarray, options: FuzzyOptions, *, n_parts: int | None,
         max_depth: int | None, boundary: str, rng: np.random.Generator, n_jobs: int | None = -1,
-        stage: Callable[[str], Any] | None = None) -> Decomposition:
+        colors: np.ndarray | None = None, stage: Callable[[str], Any] | None = None) -> Decomposition:
     """The method on valid input in the unit frame (the registry's entry; see :class:`pointparts.Method`)."""
     stage = stage or (lambda name: nullcontext())
     with stage("simplifying"):
@@ -155,8 +168,13 @@ def run(points: np.ndarray, normals: np.ndarray, options: FuzzyOptions, *, n_par
         else:
             nbr = knn_graph(bp, n_neighbors=options.n_neighbors)
     with stage("edge distances"):
+        variation = surface_variation(points)[base.indices] if options.variation_weight > 0 else None
+        base_colors = None if colors is None or options.color_weight == 0 else colors[base.indices]
         edges = edge_distances(nbr, bp, bn, delta=options.delta, eta_convex=options.eta_convex,
-                               eta_concave=options.eta_concave, concavity=options.concavity)
+                               eta_concave=options.eta_concave, concavity=options.concavity,
+                               variation=variation, variation_weight=options.variation_weight,
+                               colors=base_colors,
+                               color_weight=0.0 if base_colors is None else options.color_weight)
     with stage("shortest paths"):
         dist = geodesic_distances(edges.weights, n_jobs=n_jobs)
     with stage("hierarchical clustering"):

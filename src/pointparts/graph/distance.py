@@ -8,6 +8,7 @@ import numpy as np
 from scipy.sparse import csr_array
 
 from .._validation import check_float, check_normals, check_option, check_points
+from ..errors import InvalidInputError
 
 __all__ = ["EdgeDistances", "edge_distances", "is_concave"]
 
@@ -78,12 +79,18 @@ class EdgeDistances:
 
 def edge_distances(graph: csr_array, points: np.ndarray, normals: np.ndarray, *, delta: float = 0.02,
                    eta_convex: float = 0.1, eta_concave: float = 1.0, tol: float = 0.0,
-                   concavity: str = "either") -> EdgeDistances:
-    """Weight the edges of ``graph`` by the paper's eq. (1)-(3).
+                   concavity: str = "either", variation: np.ndarray | None = None,
+                   variation_weight: float = 0.0, colors: np.ndarray | None = None,
+                   color_weight: float = 0.0) -> EdgeDistances:
+    """Weight the edges of ``graph`` by the paper's eq. (1)-(3), with its surface-variation and colour terms.
 
-    ``w(i, j) = δ · geod(i, j) / mean(geod) + (1 - δ) · ang(i, j) / mean(ang)``, with
-    ``geod = ||p_i - p_j||`` and ``ang = η · (1 - N_i · N_j)``, η = ``eta_concave`` on
-    concave pairs and ``eta_convex`` on convex ones.
+    ``w(i, j) = δ · geod(i, j) / mean(geod) + (1 - δ) · ang'(i, j) / mean(ang')
+    + ε · col(i, j) / mean(col)``, with ``geod = ||p_i - p_j||``, ``ang = η · (1 - N_i · N_j)``
+    (η = ``eta_concave`` on concave pairs and ``eta_convex`` on convex ones),
+    ``ang' = ang · (1 + γ · (σ_i + σ_j) / 2)`` with σ the surface variation (the term the
+    paper's abstract names; docs/ALGORITHM.md A4) and ``col = ||c_i - c_j||`` (the colour the
+    paper's future work names). γ = ``variation_weight`` and ε = ``color_weight`` are 0 by
+    default: the paper's distance.
 
     Parameters
     ----------
@@ -100,6 +107,15 @@ def edge_distances(graph: csr_array, points: np.ndarray, normals: np.ndarray, *,
         Concavity tolerance τ_c of :func:`is_concave`.
     concavity : {"either", "sum"}, default="either"
         Rule of :func:`is_concave`.
+    variation : (m,) float64, optional
+        Surface variation of every point (:func:`pointparts.normals.surface_variation`);
+        needed when ``variation_weight > 0``.
+    variation_weight : float, default=0
+        γ: how much a rough neighbourhood (a feature line) lengthens the angular term.
+    colors : (m, 3) float64, optional
+        Colours in [0, 1]; needed when ``color_weight > 0``.
+    color_weight : float, default=0
+        ε: weight of the colour term.
 
     Returns
     -------
@@ -125,6 +141,14 @@ def edge_distances(graph: csr_array, points: np.ndarray, normals: np.ndarray, *,
     delta = check_float(delta, name="delta", low=0.0, high=1.0)
     eta_convex = check_float(eta_convex, name="eta_convex", low=0.0)
     eta_concave = check_float(eta_concave, name="eta_concave", low=0.0)
+    variation_weight = check_float(variation_weight, name="variation_weight", low=0.0)
+    color_weight = check_float(color_weight, name="color_weight", low=0.0)
+    if variation_weight > 0 and (variation is None or np.shape(variation) != (len(points),)):
+        msg = f"variation_weight > 0 needs a surface variation per point, shape ({len(points)},)"
+        raise InvalidInputError(msg)
+    if color_weight > 0 and (colors is None or np.shape(colors) != (len(points), 3)):
+        msg = f"color_weight > 0 needs a colour per point, shape ({len(points)}, 3)"
+        raise InvalidInputError(msg)
     coo = csr_array(graph).tocoo()
     i, j = coo.row, coo.col
     geod = np.linalg.norm(points[j] - points[i], axis=1)
@@ -134,8 +158,17 @@ def edge_distances(graph: csr_array, points: np.ndarray, normals: np.ndarray, *,
     mean_geod = float(geod.mean()) if geod.size else 1.0
     mean_ang = float(ang.mean()) if ang.size else 0.0
     weight = delta * geod / max(mean_geod, 1e-300)
-    if mean_ang > 0:
-        weight = weight + (1.0 - delta) * ang / mean_ang
+    rough = ang
+    if variation_weight > 0:
+        rough = ang * (1.0 + variation_weight * 0.5 * (variation[i] + variation[j]))
+    mean_rough = float(rough.mean()) if rough.size else 0.0
+    if mean_rough > 0:
+        weight = weight + (1.0 - delta) * rough / mean_rough
+    if color_weight > 0:
+        col = np.linalg.norm(np.asarray(colors, dtype=np.float64)[j] - colors[i], axis=1)
+        mean_col = float(col.mean()) if col.size else 0.0
+        if mean_col > 0:
+            weight = weight + color_weight * col / mean_col
     # Shortest-path routines drop zero entries: keep every edge strictly positive.
     weight = np.maximum(weight, 1e-9 * max(float(weight.mean()) if weight.size else 1.0, 1e-300))
     shape = graph.shape
