@@ -195,3 +195,27 @@ def test_estimator(small, small_result, method):
     labels = est.fit_predict(small.points, small.normals)
     assert np.array_equal(labels, small_result.labels)
     assert est.hierarchy_ is est.result_.tree
+
+
+@pytest.mark.parametrize("method", ["convexity", "fuzzy"])
+@pytest.mark.parametrize("given", [True, False])
+def test_one_call_checks_the_arrays_once(monkeypatch, method, given):
+    """Only the front validates (and copies) the points and normals; the stages trust it."""
+    import sys
+
+    import pointparts._validation as validation
+
+    original = validation.check_points
+    names = []
+
+    def counting(points, *, name="points", min_points=1):
+        names.append(name)
+        return original(points, name=name, min_points=min_points)
+
+    for module in [m for key, m in sys.modules.items() if key.startswith("pointparts") and m is not None]:
+        if getattr(module, "check_points", None) is original:
+            monkeypatch.setattr(module, "check_points", counting)
+    shape = datasets.dumbbell(1500, random_state=0)
+    result = decompose(shape.points, shape.normals if given else None, method=method, n_jobs=1)
+    assert result.n_parts >= 2
+    assert names == (["points", "normals"] if given else ["points"])

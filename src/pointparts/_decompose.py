@@ -31,8 +31,7 @@ from ._validation import (
     unit_frame,
 )
 from .errors import InvalidInputError, NotClosedError, NotFittedError, PointpartsWarning
-from .normals import estimate_normals
-from .normals import smooth_normals as _smooth_normals
+from .normals import _estimate_normals, _smooth_normals
 from .result import Decomposition
 
 __all__ = ["MIN_POINTS", "PartDecomposer", "decompose"]
@@ -179,7 +178,7 @@ def decompose(
     with _stages(progress) as stage:
         if normals is None:
             with stage("estimating normals"):
-                normals = estimate_normals(local)
+                normals = _estimate_normals(local)
         elif smooth_normals:
             with stage("smoothing normals"):
                 normals = _smooth_normals(local, normals)

@@ -380,8 +380,22 @@ def _run_benchmark(args: argparse.Namespace) -> int:
     return 0
 
 
+def _asks_version(argv: list[str]) -> bool:
+    """Whether ``--version`` comes before the subcommand (where argparse would print it and exit)."""
+    for arg in argv:
+        if arg == "--version":
+            return True
+        if not arg.startswith("-"):
+            return False
+    return False
+
+
 def main(argv: Sequence[str] | None = None) -> int:
     """Run the command line; return the exit status (0 ok, 1 failure, 2 usage)."""
+    argv = sys.argv[1:] if argv is None else list(argv)
+    if _asks_version(argv):  # answered before the parser imports the methods to list their options
+        print(f"pointparts {__version__}")
+        return 0
     parser = build_parser()
     args = parser.parse_args(argv)
     level = logging.WARNING if args.quiet else (logging.DEBUG if args.verbose else logging.INFO)

@@ -93,6 +93,11 @@ def orient_normals(points: np.ndarray, normals: np.ndarray, *, n_neighbors: int 
     """
     points = check_points(points)
     normals = check_normals(normals, len(points))
+    return _orient_normals(points, normals, n_neighbors)
+
+
+def _orient_normals(points: np.ndarray, normals: np.ndarray, n_neighbors: int) -> np.ndarray:
+    """:func:`orient_normals` of valid arrays, unit normals (no checks, no copies)."""
     n = len(points)
     if n < 2:
         return normals
@@ -165,9 +170,15 @@ def estimate_normals(points: np.ndarray, *, n_neighbors: int = 16, orient: bool 
     """
     points = check_points(points, min_points=3)
     n_neighbors = check_int(n_neighbors, name="n_neighbors", minimum=3)
+    return _estimate_normals(points, n_neighbors, orient=orient)
+
+
+def _estimate_normals(points: np.ndarray, n_neighbors: int = 16, *, orient: bool = True) -> np.ndarray:
+    """:func:`estimate_normals` of valid points, n >= 3 (the front's entry: no checks, no copies)."""
     normals, _ = _local_pca(points, n_neighbors)
     if orient:
-        normals = orient_normals(points, normals)
+        # Unit length to the last bit, as check_normals makes them (eigh's vectors are within an ulp).
+        normals = _orient_normals(points, normals / np.linalg.norm(normals, axis=1)[:, None], 10)
     return normals
 
 
@@ -202,6 +213,11 @@ def smooth_normals(points: np.ndarray, normals: np.ndarray, *, n_neighbors: int 
     points = check_points(points, min_points=3)
     normals = check_normals(normals, len(points))
     n_neighbors = check_int(n_neighbors, name="n_neighbors", minimum=3)
+    return _smooth_normals(points, normals, n_neighbors)
+
+
+def _smooth_normals(points: np.ndarray, normals: np.ndarray, n_neighbors: int = 16) -> np.ndarray:
+    """:func:`smooth_normals` of valid arrays, n >= 3 (the front's entry: no checks, no copies)."""
     pca, _ = _local_pca(points, n_neighbors)
     sign = np.sign(np.einsum("ij,ij->i", pca, normals))
     sign[sign == 0] = 1.0

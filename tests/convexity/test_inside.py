@@ -184,3 +184,29 @@ def test_errors(sphere):
         occupancy_grid(pts, nrm, resolution=2)
     with pytest.raises(InvalidInputError, match="queries"):
         winding_number(pts, nrm, np.zeros((3, 2)))
+
+
+@pytest.mark.parametrize("reach", [0.0, 1.0, 1.5, 2.0, 2.9])
+def test_shell_is_the_thresholded_distance_transform(reach):
+    from scipy import ndimage
+
+    from pointparts.convexity.inside import _shell
+
+    shape = (30, 25, 20)
+    cells = np.column_stack([np.random.default_rng(1).integers(0, s, 400) for s in shape])
+    seeds = np.zeros(shape, dtype=bool)
+    seeds[cells[:, 0], cells[:, 1], cells[:, 2]] = True
+    assert np.array_equal(_shell(cells, shape, reach), ndimage.distance_transform_edt(~seeds) <= reach + 1e-9)
+
+
+def test_distinct_points_are_those_of_unique_with_areas_summed():
+    from pointparts.convexity.inside import _distinct_points
+
+    rng = np.random.default_rng(2)
+    pts, nrm, area = rng.normal(size=(500, 3)), rng.normal(size=(500, 3)), rng.uniform(size=500)
+    for points, normals, areas in ((pts, nrm, area), (np.vstack([pts, pts[:7]]), np.vstack([nrm, nrm[:7]]),
+                                                      np.r_[area, area[:7]])):
+        unique, first, inverse = np.unique(points, axis=0, return_index=True, return_inverse=True)
+        got = _distinct_points(points, normals, areas)
+        assert np.array_equal(got[0], unique) and np.array_equal(got[1], normals[first])
+        assert np.allclose(got[2], np.bincount(inverse.ravel(), weights=areas))

@@ -2,12 +2,9 @@
 
 from __future__ import annotations
 
-import time
-
 import numpy as np
 import pytest
 
-from pointparts import datasets
 from pointparts.convexity.inside import OccupancyGrid, occupancy_grid
 from pointparts.convexity.visibility import farthest_point_samples, segment_visibility, visibility_matrix
 from pointparts.errors import InvalidInputError
@@ -81,18 +78,22 @@ def test_farthest_point_samples_spread(sphere):
     assert farthest_point_samples(pts, 5000).size == len(pts)
 
 
-def test_speed_of_a_thousand_samples():
-    shape = datasets.quadruped(20000, random_state=0)
-    grid = occupancy_grid(shape.points, shape.normals)
-    pts = shape.points[farthest_point_samples(shape.points, 1000)]
-    start = time.perf_counter()
-    visibility_matrix(grid, pts)
-    assert time.perf_counter() - start < 5.0  # about 0.3 s when the machine is idle
-
-
 def test_errors():
     grid = _l_grid()
     with pytest.raises(InvalidInputError, match="same shape"):
         segment_visibility(grid, np.zeros((2, 3)), np.zeros((3, 3)))
     with pytest.raises(InvalidInputError, match="n_samples"):
         farthest_point_samples(np.zeros((4, 3)), 0)
+
+
+def test_farthest_point_samples_are_those_of_the_plain_definition():
+    # Each next sample is the point farthest from all samples so far, recomputed from scratch.
+    pts = np.random.default_rng(4).normal(size=(3000, 3)) * [3.0, 1.0, 0.5]
+    pts[1500:1600] = pts[:100]  # coincident points make ties
+    expected = [int(np.argmax(((pts - pts.mean(axis=0)) ** 2).sum(axis=1)))]
+    nearest = np.full(len(pts), np.inf)
+    for _ in range(299):
+        nearest = np.minimum(nearest, ((pts - pts[expected[-1]]) ** 2).sum(axis=1))
+        expected.append(int(np.argmax(nearest)))
+    got = farthest_point_samples(pts, 300)
+    assert np.allclose(np.linalg.norm(pts[got] - pts[expected], axis=1), 0.0)

@@ -26,14 +26,14 @@ from .._validation import (
 )
 from ..errors import NotClosedError, PointpartsWarning
 from ..graph.boundary import refine_boundaries
-from ..graph.distance import edge_distances
+from ..graph.distance import _edge_distances
 from ..graph.geodesic import geodesic_distances
-from ..graph.neighborhood import knn_graph, symmetrize
+from ..graph.neighborhood import _knn_graph, symmetrize
 from ..result import Decomposition, PartTree, relabel_sequential, subtree_sizes
 from ..sampling import random_subset
-from .inside import OccupancyGrid, occupancy_grid
+from .inside import OccupancyGrid, _occupancy_grid
 from .merge import MergeRule, MergeTree, limit_depth, members, merge_pieces, over_segment, tree_from_merges
-from .visibility import farthest_point_samples, visibility_matrix
+from .visibility import _farthest_point_samples, _visibility_matrix
 
 __all__ = ["ConvexityOptions", "convexity_decomposition"]
 
@@ -177,7 +177,7 @@ def run(points: np.ndarray, normals: np.ndarray, options: ConvexityOptions, *, n
         keep = random_subset(points, options.max_points, rng)
         points, normals = points[keep], normals[keep]
     with stage("occupancy grid"):
-        grid = occupancy_grid(points, normals, resolution=options.resolution, random_state=rng)
+        grid = _occupancy_grid(points, normals, resolution=options.resolution, rng=rng)
     if not grid.closed:
         msg = (f"the cloud does not enclose a volume (not closed, or normals not oriented; grid ambiguity "
                f"{grid.ambiguity:.2f}), so convexity is undefined")
@@ -212,11 +212,11 @@ class _Samples:
     @classmethod
     def build(cls, points: np.ndarray, normals: np.ndarray, grid: OccupancyGrid,
               options: ConvexityOptions) -> _Samples:
-        index = farthest_point_samples(points, min(options.n_samples, len(points)))
+        index = _farthest_point_samples(points, min(options.n_samples, len(points)))
         sp, sn = points[index], normals[index]
-        vis = visibility_matrix(grid, sp)
-        graph = symmetrize(knn_graph(sp, n_neighbors=_GRAPH_NEIGHBOURS))
-        edges = edge_distances(graph, sp, sn, delta=options.geodesic_weight)
+        vis = _visibility_matrix(grid, sp)
+        graph = symmetrize(_knn_graph(sp, _GRAPH_NEIGHBOURS))
+        edges = _edge_distances(graph, sp, sn, delta=options.geodesic_weight)
         dist = geodesic_distances(symmetrize(edges.weights))
         crease = symmetrize(csr_array(edges.angular.multiply(edges.concave)))
         return cls(index, sp, sn, vis, graph, dist, crease)
@@ -336,7 +336,7 @@ def _cut_boundaries(points: np.ndarray, normals: np.ndarray, graph: csr_array, n
         second = np.array([np.bincount(v[v >= 0]).argmax() for v in votes])
         membership[rows, label[rows]] = 0.5
         membership[rows, second] = 0.5
-    edges = edge_distances(graph, points, normals)
+    edges = _edge_distances(graph, points, normals)
     hard, _ = refine_boundaries(graph, symmetrize(edges.angular), membership, mean_angular=edges.mean_angular)
     # A part that lies almost wholly in the band can be cut down to a few points: keep its own.
     before = np.bincount(label, minlength=len(leaves))

@@ -31,6 +31,9 @@ log = logging.getLogger(__name__)
 _PAD = 2
 """Free cells added around the bounding box beyond the shell, so the outside is one region."""
 
+_AREA_NEIGHBOURS = 12
+"""Neighbours whose disc gives a sample's area (:func:`point_areas`' default)."""
+
 _PROBES = 256
 """Samples whose two sides are probed to tell a closed surface from an open one."""
 
@@ -60,7 +63,12 @@ def point_areas(points: np.ndarray, *, n_neighbors: int = 12) -> np.ndarray:
     points = check_points(points, min_points=2)
     k = min(check_int(n_neighbors, name="n_neighbors", minimum=1), len(points) - 1)
     dist, _ = cKDTree(points).query(points, k=k + 1)
-    return np.pi * dist[:, -1] ** 2 / k
+    return _areas_from_distances(dist, k)
+
+
+def _areas_from_distances(dist: np.ndarray, k: int) -> np.ndarray:
+    """:func:`point_areas` from the distances (n, >= k + 1) of every point to its nearest ones."""
+    return np.pi * dist[:, k] ** 2 / k
 
 
 def winding_number(points: np.ndarray, normals: np.ndarray, queries: np.ndarray, *,
@@ -106,18 +114,21 @@ def winding_number(points: np.ndarray, normals: np.ndarray, queries: np.ndarray,
     queries = check_points(queries, name="queries")
     if areas is None:
         areas = point_areas(points)
-    areas = np.ascontiguousarray(areas, dtype=np.float64)
+    return _winding_number(points, normals, queries, np.ascontiguousarray(areas, dtype=np.float64),
+                           float(beta))
+
+
+def _winding_number(points: np.ndarray, normals: np.ndarray, queries: np.ndarray, areas: np.ndarray,
+                    beta: float) -> np.ndarray:
+    """:func:`winding_number` of valid arrays (the pipeline's entry: no checks, no copies)."""
     try:
         import igl
     except ImportError:
         igl = None
     if igl is not None and len(queries):
-        # libigl's octree cannot split coincident points: keep one of each, with their areas summed.
-        points, first, inverse = np.unique(points, axis=0, return_index=True, return_inverse=True)
-        normals = normals[first]
-        areas = np.bincount(inverse.ravel(), weights=areas, minlength=len(points))
-        return np.asarray(igl.fast_winding_number(np.ascontiguousarray(points), np.ascontiguousarray(normals),
-                                                  areas, np.ascontiguousarray(queries), 2, float(beta)))
+        points, normals, areas = _distinct_points(points, normals, areas)
+        return np.asarray(igl.fast_winding_number(points, normals, areas, np.ascontiguousarray(queries), 2,
+                                                  beta))
     weighted = normals * (areas / (4.0 * np.pi))[:, None]
     out = np.empty(len(queries))
     chunk = max(1, 2_000_000 // max(len(points), 1))
@@ -127,6 +138,23 @@ def winding_number(points: np.ndarray, normals: np.ndarray, queries: np.ndarray,
         dist3 = np.maximum(np.einsum("qnk,qnk->qn", diff, diff), 1e-24) ** 1.5
         out[start:start + chunk] = (np.einsum("qnk,nk->qn", diff, weighted) / dist3).sum(axis=1)
     return out
+
+
+def _distinct_points(points: np.ndarray, normals: np.ndarray,
+                     areas: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """The points sorted by position, one of each coincident group (areas summed), as libigl needs.
+
+    libigl's octree cannot split coincident points. This is ``np.unique(points, axis=0)`` (the
+    same order, the first of each group), without its slow row-wise sort when no two points
+    coincide, which is the usual case.
+    """
+    order = np.lexsort(points.T[::-1])
+    ordered = points[order]
+    if not (ordered[1:] == ordered[:-1]).all(axis=1).any():
+        return ordered, np.ascontiguousarray(normals[order]), np.ascontiguousarray(areas[order])
+    points, first, inverse = np.unique(points, axis=0, return_index=True, return_inverse=True)
+    areas = np.bincount(inverse.ravel(), weights=areas, minlength=len(points))
+    return np.ascontiguousarray(points), np.ascontiguousarray(normals[first]), areas
 
 
 @dataclass(frozen=True, eq=False)
@@ -270,13 +298,30 @@ def occupancy_grid(points: np.ndarray, normals: np.ndarray, *, resolution: int =
     samples_per_region = check_int(samples_per_region, name="samples_per_region", minimum=1)
     max_winding_points = check_int(max_winding_points, name="max_winding_points", minimum=4)
     rng = check_random_state(random_state)
+    return _occupancy_grid(points, normals, resolution=resolution, spacing_factor=spacing_factor,
+                           shell_width=shell_width, hole_factor=hole_factor,
+                           samples_per_region=samples_per_region, max_winding_points=max_winding_points,
+                           rng=rng)
 
-    nn, _ = cKDTree(points).query(points, k=2)
-    spacing = float(nn[:, 1].mean())
+
+def _occupancy_grid(points: np.ndarray, normals: np.ndarray, *, resolution: int = 128,
+                    spacing_factor: float = 1.0, shell_width: int = 1, hole_factor: float = 2.0,
+                    samples_per_region: int = 48, max_winding_points: int = 50_000,
+                    rng: np.random.Generator) -> OccupancyGrid:
+    """:func:`occupancy_grid` of valid arrays (the pipeline's entry: no checks, no copies)."""
     # Winding numbers from a subset of a large cloud: the sum over the surface barely changes.
     source = random_subset(points, max_winding_points, rng)
-    w_points, w_normals = points[source], normals[source]
-    areas = point_areas(w_points)
+    k = min(_AREA_NEIGHBOURS, len(source) - 1)
+    if len(source) == len(points):  # one neighbour query gives the spacing and the areas
+        dist, _ = cKDTree(points).query(points, k=k + 1, workers=-1)
+        w_points, w_normals = points, normals
+    else:
+        dist, _ = cKDTree(points).query(points, k=2, workers=-1)
+        w_points, w_normals = points[source], normals[source]
+    spacing = float(dist[:, 1].mean())
+    if len(source) < len(points):
+        dist, _ = cKDTree(w_points).query(w_points, k=k + 1, workers=-1)
+    areas = _areas_from_distances(dist, k)
     lo, hi = points.min(axis=0), points.max(axis=0)
     cell = max(float((hi - lo).max()) / resolution, spacing_factor * spacing, 1e-12)
     # Cells within ``reach`` of a cell holding a sample form the shell; reach in cells.
@@ -287,10 +332,7 @@ def occupancy_grid(points: np.ndarray, normals: np.ndarray, *, resolution: int =
     shape = tuple(np.ceil((hi - lo) / cell).astype(int) + 2 * pad + 1)
 
     idx = np.clip(np.rint((points - origin) / cell).astype(np.int64), 0, np.array(shape) - 1)
-    shell = np.zeros(shape, dtype=bool)
-    shell[idx[:, 0], idx[:, 1], idx[:, 2]] = True
-    if reach > 0:
-        shell = ndimage.distance_transform_edt(~shell) <= reach + 1e-9
+    shell = _shell(idx, shape, reach)
 
     regions, n_regions = ndimage.label(~shell)
     occupied = shell.copy()
@@ -310,7 +352,7 @@ def occupancy_grid(points: np.ndarray, normals: np.ndarray, *, resolution: int =
     probe = rng.choice(len(w_points), min(_PROBES, len(w_points)), replace=False)
     offset = 2.0 * cell * w_normals[probe]
     queries = np.vstack([centres, w_points[probe] + offset, w_points[probe] - offset])
-    w_queries = np.abs(winding_number(w_points, w_normals, queries, areas=areas, beta=1.0))
+    w_queries = np.abs(_winding_number(w_points, w_normals, queries, areas, 1.0))
     w_all = w_queries[:len(centres)]
     sides = w_queries[len(centres):].reshape(2, -1)
     openness = float(np.median(sides.min(axis=0)))
@@ -339,6 +381,34 @@ def occupancy_grid(points: np.ndarray, normals: np.ndarray, *, resolution: int =
                          ambiguity=float(ambiguity))
 
 
+def _shell(cells: np.ndarray, shape: tuple[int, ...], reach: float) -> np.ndarray:
+    """(shape) bool: the grid cells within ``reach`` cells of a cell of ``cells`` (m, 3).
+
+    The same cells as a Euclidean distance transform thresholded at ``reach`` (exact integer
+    offsets, the same square roots), stamped from a ball of offsets around the occupied cells
+    when that is less work than transforming the whole grid.
+    """
+    shell = np.zeros(shape, dtype=bool)
+    shell[cells[:, 0], cells[:, 1], cells[:, 2]] = True
+    if reach <= 0:
+        return shell
+    r = int(np.floor(reach + 1e-9))
+    span = np.arange(-r, r + 1)
+    offsets = np.stack(np.meshgrid(span, span, span, indexing="ij"), axis=-1).reshape(-1, 3)
+    offsets = offsets[np.sqrt((offsets**2).sum(axis=1).astype(np.float64)) <= reach + 1e-9]
+    occupied = np.column_stack(np.unravel_index(np.flatnonzero(shell), shape))
+    if len(occupied) * len(offsets) > 4 * shell.size:
+        return ndimage.distance_transform_edt(~shell) <= reach + 1e-9
+    size = np.array(shape)
+    flat = shell.ravel()
+    for offset in offsets:
+        moved = occupied + offset
+        ok = ((moved >= 0) & (moved < size)).all(axis=1)
+        moved = moved[ok]
+        flat[(moved[:, 0] * size[1] + moved[:, 1]) * size[2] + moved[:, 2]] = True
+    return shell
+
+
 def _decide_cells(points: np.ndarray, normals: np.ndarray, areas: np.ndarray, members: np.ndarray,
                   shape: tuple[int, ...], origin: np.ndarray, cell: float, stride: int = 2) -> np.ndarray:
     """Inside test of every cell of a leaking region, on a sub-grid of ``stride`` (nearest value)."""
@@ -346,5 +416,5 @@ def _decide_cells(points: np.ndarray, normals: np.ndarray, areas: np.ndarray, me
     coarse = ijk // stride
     keys, inverse = np.unique(coarse, axis=0, return_inverse=True)
     centres = origin + (keys * stride + (stride - 1) / 2.0) * cell
-    w = np.abs(winding_number(points, normals, centres, areas=areas, beta=1.0))
+    w = np.abs(_winding_number(points, normals, centres, areas, 1.0))
     return (w > 0.5)[inverse.ravel()]

@@ -10,12 +10,16 @@ jumps many cells, and a pair leaves the active set as soon as it reaches a free 
 from __future__ import annotations
 
 import numpy as np
+from scipy.spatial import cKDTree
 
 from .._validation import check_float, check_int, check_points
 from ..errors import InvalidInputError
 from .inside import OccupancyGrid
 
 _SQRT3 = 3.0**0.5
+
+_FULL_PASSES = 32
+"""Farthest-point steps that update every point before the k-d tree balls take over."""
 
 __all__ = ["farthest_point_samples", "segment_visibility", "visibility_matrix"]
 
@@ -45,22 +49,40 @@ def farthest_point_samples(points: np.ndarray, n_samples: int) -> np.ndarray:
     """
     points = check_points(points)
     n_samples = min(check_int(n_samples, name="n_samples", minimum=1), len(points))
+    return _farthest_point_samples(points, n_samples)
+
+
+def _farthest_point_samples(points: np.ndarray, n_samples: int) -> np.ndarray:
+    """:func:`farthest_point_samples` of valid points, ``n_samples <= n`` (no checks, no copies).
+
+    A new sample c can only bring nearer the points within the distance R at which it was
+    chosen (every point is at most R from the samples before it), so after the first few steps
+    only the points of a k-d tree ball of radius R (a little more, against rounding) are
+    updated: about n log(s) distances instead of n s, the same squared distances, hence the
+    same samples.
+    """
+    n = len(points)
     chosen = np.empty(n_samples, dtype=np.int64)
     centred = points - points.mean(axis=0)
     chosen[0] = int(np.argmax(np.einsum("ij,ij->i", centred, centred)))
     x, y, z = (np.ascontiguousarray(points[:, k]) for k in range(3))
-    nearest = np.full(len(points), np.inf)
-    d = np.empty(len(points))
-    tmp = np.empty(len(points))
+    nearest = np.full(n, np.inf)
+    tree = cKDTree(points) if n_samples > _FULL_PASSES else None
     for k in range(1, n_samples):
-        px, py, pz = points[chosen[k - 1]]
-        np.subtract(x, px, out=d)
-        np.multiply(d, d, out=d)
-        np.subtract(y, py, out=tmp)
+        c = chosen[k - 1]
+        px, py, pz = points[c]
+        if k < _FULL_PASSES:  # the first balls hold most of the points: a full pass is cheaper
+            near = slice(None)
+        else:
+            radius = float(np.sqrt(nearest[c])) * (1.0 + 1e-9) + 1e-300
+            near = np.asarray(tree.query_ball_point(points[c], radius, return_sorted=False), dtype=np.intp)
+        d = x[near] - px
+        d *= d
+        tmp = y[near] - py
         d += tmp * tmp
-        np.subtract(z, pz, out=tmp)
+        tmp = z[near] - pz
         d += tmp * tmp
-        np.minimum(nearest, d, out=nearest)
+        nearest[near] = np.minimum(nearest[near], d)
         chosen[k] = int(np.argmax(nearest))
     return chosen
 
@@ -169,6 +191,11 @@ def visibility_matrix(grid: OccupancyGrid, points: np.ndarray, *, step: float = 
     """
     points = check_points(points)
     step = check_float(step, name="step", low=1e-3)
+    return _visibility_matrix(grid, points, step)
+
+
+def _visibility_matrix(grid: OccupancyGrid, points: np.ndarray, step: float = 1.0) -> np.ndarray:
+    """:func:`visibility_matrix` of valid points (the pipeline's entry: no checks, no copies)."""
     s = len(points)
     i, j = np.triu_indices(s, k=1)
     local = (points - grid.origin) / grid.cell

@@ -19,13 +19,13 @@ from .._validation import (
     check_random_state,
     unit_frame,
 )
-from ..graph.distance import edge_distances
+from ..graph.distance import _edge_distances
 from ..graph.geodesic import geodesic_distances
-from ..graph.neighborhood import delaunay_graph, knn_graph, symmetrize
+from ..graph.neighborhood import _delaunay_graph, _knn_graph, symmetrize
 from ..normals import estimate_normals
 from ..result import Decomposition, PartTree, relabel_sequential, subtree_sizes
 from .hierarchy import SplitOptions, build_hierarchy
-from .simplify import simplify
+from .simplify import _simplify
 
 __all__ = ["FuzzyOptions", "fuzzy_decomposition"]
 
@@ -147,15 +147,15 @@ def run(points: np.ndarray, normals: np.ndarray, options: FuzzyOptions, *, n_par
     """The method on valid input in the unit frame (the registry's entry; see :class:`pointparts.Method`)."""
     stage = stage or (lambda name: nullcontext())
     with stage("simplifying"):
-        base = simplify(points, n_base=options.base_size)
+        base = _simplify(points, options.base_size)
     bp, bn = points[base.indices], normals[base.indices]
     with stage("neighbourhood graph"):
         if options.graph == "delaunay":
-            nbr = delaunay_graph(bp, bn, n_neighbors=options.n_neighbors)
+            nbr = _delaunay_graph(bp, bn, options.n_neighbors)
         else:
-            nbr = knn_graph(bp, n_neighbors=options.n_neighbors)
+            nbr = _knn_graph(bp, options.n_neighbors)
     with stage("edge distances"):
-        edges = edge_distances(nbr, bp, bn, delta=options.delta, eta_convex=options.eta_convex,
+        edges = _edge_distances(nbr, bp, bn, delta=options.delta, eta_convex=options.eta_convex,
                                eta_concave=options.eta_concave, concavity=options.concavity)
     with stage("shortest paths"):
         dist = geodesic_distances(edges.weights, n_jobs=n_jobs)

@@ -74,6 +74,11 @@ def simplify(points: np.ndarray, *, n_base: int = 3000, variation_weight: float 
     """
     points = check_points(points)
     n_base = check_int(n_base, name="n_base", minimum=1)
+    return _simplify(points, n_base, variation_weight)
+
+
+def _simplify(points: np.ndarray, n_base: int, variation_weight: float = 3.0) -> BaseSet:
+    """:func:`simplify` of valid points (the pipeline's entry: no checks, no copies)."""
     n = len(points)
     if n <= n_base:
         return BaseSet(indices=np.arange(n, dtype=np.int64), patch=np.arange(n, dtype=np.int64))

@@ -125,6 +125,14 @@ def edge_distances(graph: csr_array, points: np.ndarray, normals: np.ndarray, *,
     delta = check_float(delta, name="delta", low=0.0, high=1.0)
     eta_convex = check_float(eta_convex, name="eta_convex", low=0.0)
     eta_concave = check_float(eta_concave, name="eta_concave", low=0.0)
+    return _edge_distances(graph, points, normals, delta=delta, eta_convex=eta_convex,
+                           eta_concave=eta_concave, tol=tol, concavity=concavity)
+
+
+def _edge_distances(graph: csr_array, points: np.ndarray, normals: np.ndarray, *, delta: float = 0.02,
+                    eta_convex: float = 0.1, eta_concave: float = 1.0, tol: float = 0.0,
+                    concavity: str = "either") -> EdgeDistances:
+    """:func:`edge_distances` of valid arrays (the pipelines' entry: no checks, no copies)."""
     coo = csr_array(graph).tocoo()
     i, j = coo.row, coo.col
     geod = np.linalg.norm(points[j] - points[i], axis=1)

@@ -47,6 +47,11 @@ def knn_graph(points: np.ndarray, *, n_neighbors: int = 22) -> csr_array:
     """
     points = check_points(points, min_points=2)
     n_neighbors = check_int(n_neighbors, name="n_neighbors", minimum=1)
+    return _knn_graph(points, n_neighbors)
+
+
+def _knn_graph(points: np.ndarray, n_neighbors: int) -> csr_array:
+    """:func:`knn_graph` of valid points, m >= 2 (the pipelines' entry: no checks, no copies)."""
     m = len(points)
     k = min(n_neighbors, m - 1)
     _, idx = cKDTree(points).query(points, k=k + 1)
@@ -103,9 +108,14 @@ def delaunay_graph(points: np.ndarray, normals: np.ndarray | None = None, *,
     """
     points = check_points(points, min_points=2)
     n_neighbors = check_int(n_neighbors, name="n_neighbors", minimum=3)
-    m = len(points)
     if normals is not None:
-        normals = check_normals(normals, m)
+        normals = check_normals(normals, len(points))
+    return _delaunay_graph(points, normals, n_neighbors)
+
+
+def _delaunay_graph(points: np.ndarray, normals: np.ndarray | None, n_neighbors: int) -> csr_array:
+    """:func:`delaunay_graph` of valid arrays, m >= 2 (the pipelines' entry: no checks, no copies)."""
+    m = len(points)
     k = min(n_neighbors, m - 1)
     _, idx = cKDTree(points).query(points, k=k + 1)
     rows: list[np.ndarray] = []
