@@ -25,8 +25,8 @@ from .._validation import (
     unit_frame,
 )
 from ..errors import NotClosedError, PointpartsWarning
-from ..graph.boundary import refine_boundaries
-from ..graph.distance import _edge_distances
+from ..graph.boundary import _cut_band, fuzzy_band
+from ..graph.distance import _angular_distances, _edge_distances
 from ..graph.geodesic import geodesic_distances
 from ..graph.neighborhood import _knn_graph, symmetrize
 from ..result import Decomposition, PartTree, relabel_sequential, subtree_sizes
@@ -332,12 +332,20 @@ def _cut_boundaries(points: np.ndarray, normals: np.ndarray, graph: csr_array, n
     membership[np.arange(len(points)), label] = 1.0
     rows = np.flatnonzero(band)
     if rows.size:
-        votes = np.where(differs[rows], other[rows], -1)
-        second = np.array([np.bincount(v[v >= 0]).argmax() for v in votes])
+        # The most frequent other part among the neighbours (the lowest of a tie).
+        votes = np.zeros((rows.size, len(leaves)), dtype=np.int64)
+        r, c = np.nonzero(differs[rows])
+        np.add.at(votes, (r, other[rows][r, c]), 1)
+        second = votes.argmax(axis=1)
         membership[rows, label[rows]] = 0.5
         membership[rows, second] = 0.5
-    edges = _edge_distances(graph, points, normals)
-    hard, _ = refine_boundaries(graph, symmetrize(edges.angular), membership, mean_angular=edges.mean_angular)
+    # The band's min cut reads the angular distance of the edges near the band and its mean over all.
+    best, second, fuzzy = fuzzy_band(membership)
+    coo = graph.tocoo()
+    angular, _ = _angular_distances(points, normals, coo.row, coo.col)
+    mean_angular = float(angular.mean()) if angular.size else 0.0
+    upper = coo.row < coo.col
+    hard = _cut_band(coo.row[upper], coo.col[upper], angular[upper], best, second, fuzzy, mean_angular)
     # A part that lies almost wholly in the band can be cut down to a few points: keep its own.
     before = np.bincount(label, minlength=len(leaves))
     shrunk = np.bincount(hard, minlength=len(leaves)) < 0.5 * before

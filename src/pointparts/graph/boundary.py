@@ -79,20 +79,30 @@ def refine_boundaries(graph: csr_array, angular: csr_array, membership: np.ndarr
     >>> refine_boundaries(g, ang, p, mean_angular=0.5)[0].tolist()
     [0, 0, 0, 1]
     """
-    import maxflow
-
     check_option(method, ("mincut", "argmax"), name="boundary")
     band = check_float(band, name="band", low=0.0, high=1.0)
     best, second, fuzzy = fuzzy_band(membership, band=band)
-    labels = best.copy()
     if method == "argmax" or not fuzzy.any():
-        return labels, fuzzy
+        return best.copy(), fuzzy
     coo = csr_array(graph).tocoo()
-    ang = csr_array(angular)
     i_all, j_all = coo.row, coo.col
     upper = i_all < j_all
     i_all, j_all = i_all[upper], j_all[upper]
-    ang_all = np.asarray(ang[i_all, j_all]).ravel()
+    ang_all = np.asarray(csr_array(angular)[i_all, j_all]).ravel()
+    return _cut_band(i_all, j_all, ang_all, best, second, fuzzy, mean_angular), fuzzy
+
+
+def _cut_band(i_all: np.ndarray, j_all: np.ndarray, ang_all: np.ndarray, best: np.ndarray, second: np.ndarray,
+              fuzzy: np.ndarray, mean_angular: float) -> np.ndarray:
+    """Labels of :func:`refine_boundaries` from the graph's edges i < j (e,) and their angular distances (e,).
+
+    Only the edges that touch a fuzzy point can enter a cut; they are kept, in their order, first.
+    """
+    import maxflow
+
+    labels = best.copy()
+    touches_band = fuzzy[i_all] | fuzzy[j_all]
+    i_all, j_all, ang_all = i_all[touches_band], j_all[touches_band], ang_all[touches_band]
     cap_all = 1.0 / (1.0 + ang_all / mean_angular) if mean_angular > 0 else np.ones(len(i_all))
     pair_a = np.minimum(best, second)
     pair_b = np.maximum(best, second)
@@ -125,4 +135,4 @@ def refine_boundaries(graph: csr_array, angular: csr_array, membership: np.ndarr
         band_nodes = np.flatnonzero(in_band)
         sink_side = flow.get_grid_segments(index[band_nodes])
         labels[band_nodes] = np.where(sink_side, b, a)
-    return labels, fuzzy
+    return labels

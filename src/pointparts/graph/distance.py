@@ -129,6 +129,15 @@ def edge_distances(graph: csr_array, points: np.ndarray, normals: np.ndarray, *,
                            eta_concave=eta_concave, tol=tol, concavity=concavity)
 
 
+def _angular_distances(points: np.ndarray, normals: np.ndarray, i: np.ndarray, j: np.ndarray, *,
+                       eta_convex: float = 0.1, eta_concave: float = 1.0, tol: float = 0.0,
+                       concavity: str = "either") -> tuple[np.ndarray, np.ndarray]:
+    """Angular term (e,) of :func:`edge_distances` on the edges i[e] -> j[e]; also which are concave (e,)."""
+    concave = is_concave(points[i], normals[i], points[j], normals[j], tol=tol, rule=concavity)
+    cos = np.clip(np.einsum("ij,ij->i", normals[i], normals[j]), -1.0, 1.0)
+    return np.where(concave, eta_concave, eta_convex) * (1.0 - cos), concave
+
+
 def _edge_distances(graph: csr_array, points: np.ndarray, normals: np.ndarray, *, delta: float = 0.02,
                     eta_convex: float = 0.1, eta_concave: float = 1.0, tol: float = 0.0,
                     concavity: str = "either") -> EdgeDistances:
@@ -136,9 +145,8 @@ def _edge_distances(graph: csr_array, points: np.ndarray, normals: np.ndarray, *
     coo = csr_array(graph).tocoo()
     i, j = coo.row, coo.col
     geod = np.linalg.norm(points[j] - points[i], axis=1)
-    concave = is_concave(points[i], normals[i], points[j], normals[j], tol=tol, rule=concavity)
-    cos = np.clip(np.einsum("ij,ij->i", normals[i], normals[j]), -1.0, 1.0)
-    ang = np.where(concave, eta_concave, eta_convex) * (1.0 - cos)
+    ang, concave = _angular_distances(points, normals, i, j, eta_convex=eta_convex, eta_concave=eta_concave,
+                                      tol=tol, concavity=concavity)
     mean_geod = float(geod.mean()) if geod.size else 1.0
     mean_ang = float(ang.mean()) if ang.size else 0.0
     weight = delta * geod / max(mean_geod, 1e-300)
