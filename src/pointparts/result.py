@@ -295,7 +295,7 @@ class Decomposition:
         """This decomposition of ``points[keep]`` carried to every point (n, 3) by its nearest kept point."""
         from scipy.spatial import cKDTree
 
-        nearest = cKDTree(points[keep]).query(points)[1]
+        nearest = cKDTree(points[keep]).query(points, workers=-1)[1]
         tree = self.tree
         point_node = tree.point_node[nearest]
         full = PartTree(parent=tree.parent, depth=tree.depth, size=subtree_sizes(tree.parent, point_node),

@@ -98,33 +98,45 @@ def _trace(grid: OccupancyGrid, start: np.ndarray, delta: np.ndarray, step: floa
     clearance = grid.clearance.ravel()
     shape = grid.occupied.shape
     index_type = np.int32 if clearance.size < 2**31 else np.int64
-    ok = np.zeros(len(start), dtype=bool)
-    which = np.arange(len(start))
+    m = len(start)
+    ok = np.zeros(m, dtype=bool)
+    which = np.arange(m)
     axes = [[np.ascontiguousarray(start[:, k], dtype=np.float32) for k in range(3)],
             [np.ascontiguousarray(delta[:, k], dtype=np.float32) for k in range(3)]]
     inv = (1.0 / np.maximum(np.linalg.norm(delta, axis=1), 1e-6)).astype(np.float32)
-    t = np.zeros(len(start), dtype=np.float32)
-    live = np.ones(len(start), dtype=bool)
-    flat = np.empty(len(start), dtype=index_type)
+    t = np.zeros(m, dtype=np.float32)
+    live = np.ones(m, dtype=bool)
+    # Work arrays, reused by every step (views of their first ``len(which)`` entries).
+    flat_buf, coord_buf = np.empty(m, dtype=index_type), np.empty(m, dtype=index_type)
+    real_buf, c_buf = np.empty(m, dtype=np.float32), np.empty(m, dtype=np.float32)
     while which.size:
+        size_now = len(which)
+        flat, coord = flat_buf[:size_now], coord_buf[:size_now]
+        real, c = real_buf[:size_now], c_buf[:size_now]
         flat[:] = 0
         for k, size in enumerate(shape):
-            coord = np.rint(axes[0][k] + t * axes[1][k]).astype(index_type)
+            np.multiply(t, axes[1][k], out=real)
+            real += axes[0][k]
+            np.rint(real, out=real)
+            np.copyto(coord, real, casting="unsafe")
             np.clip(coord, 0, size - 1, out=coord)
             flat *= size
             flat += coord
-        c = clearance[flat]
+        np.take(clearance, flat, out=c)
         blocked = c <= 0
-        t += np.maximum(c - _SQRT3, step) * inv
+        np.subtract(c, _SQRT3, out=c)
+        np.maximum(c, step, out=c)
+        c *= inv
+        t += c
         ended = live & (blocked | (t >= 1.0))
         ok[which[ended & ~blocked]] = True
         live &= ~ended
         n_live = int(np.count_nonzero(live))
         if n_live == 0:
             break
-        if n_live <= len(which) // 2:
+        if n_live <= size_now // 2:
             axes = [[a[live] for a in group] for group in axes]
-            inv, t, which, flat = inv[live], t[live], which[live], flat[live]
+            inv, t, which = inv[live], t[live], which[live]
             live = np.ones(n_live, dtype=bool)
     return ok
 

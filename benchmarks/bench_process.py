@@ -1,0 +1,141 @@
+"""End to end as a process: ``pointparts decompose`` on 100K/1M/10M points, against PCL's CPC.
+
+Usage::
+
+    python benchmarks/bench_process.py [--sizes 100000,1000000] [--repeat 3] [--peer PATH] [--no-normals]
+
+For every size a cloud (``datasets.quadruped(n)`` with exact outward normals) is written once
+as a binary PLY (pointparts' input) and as ASCII ``x y z nx ny nz`` (the peer's input). Each
+repetition then runs, one after the other in the same loop (so they see the same load):
+
+- ``pointparts -q decompose IN.ply -o OUT.ply --labels OUT.txt`` (binary PLY in and out),
+  as a fresh process, wall time and peak memory (``/usr/bin/time``-free: ``wait4``'s rusage);
+- the peer, PCL's supervoxels + CPC (and LCCP) from ``/work/shared/peers`` (``pcl_parts``,
+  built outside the repository; see that folder's README), with the settings that scored
+  best on psb-dev relative to the bounding-box diagonal d (voxel 0.0075 d, seed 0.03 d,
+  concavity 10°, smooth 0.1, min_seg 10, k_factor 0, sanity 1, max_cuts 20), its ASCII
+  parsing included;
+- when the peer is not built (``--peer`` missing), an in-process baseline instead: the fixed
+  all-pairs Dijkstra of ``bench_stages.baseline_seconds``, in a fresh process.
+
+The machine may be shared: the load average is printed before and after, every figure is the
+median of the repetitions, and the result is the ratio pointparts / CPC of the same run.
+"""
+
+from __future__ import annotations
+
+import argparse
+import os
+import platform
+import resource
+import statistics
+import subprocess
+import sys
+import tempfile
+import time
+from pathlib import Path
+
+import numpy as np
+
+PEER = Path("/tmp/wt16/peer/pcl_parts")
+TARGETS = {100_000: ("CPC", 1.0), 1_000_000: ("seconds", 3.0), 10_000_000: ("seconds", 30.0)}
+
+
+def run(cmd: list[str], stderr_to: Path | None = None) -> tuple[float, float]:
+    """Wall seconds and peak resident memory (MB) of a child process."""
+    start = time.perf_counter()
+    err = open(stderr_to, "w") if stderr_to else subprocess.DEVNULL  # noqa: SIM115
+    try:
+        proc = subprocess.Popen(cmd, stdout=subprocess.DEVNULL, stderr=err)
+        _, status, usage = os.wait4(proc.pid, 0)
+    finally:
+        if stderr_to:
+            err.close()
+    seconds = time.perf_counter() - start
+    if os.waitstatus_to_exitcode(status) != 0:
+        msg = f"{cmd[0]} failed with status {os.waitstatus_to_exitcode(status)}: {' '.join(cmd)}"
+        raise RuntimeError(msg)
+    return seconds, usage.ru_maxrss / 1024
+
+
+def write_clouds(n: int, folder: Path, normals: bool) -> tuple[Path, Path, float]:
+    """The cloud as binary PLY and as ASCII xyz; also its bounding-box diagonal."""
+    from pointparts import PointCloudData, datasets, write_points
+
+    shape = datasets.quadruped(n, random_state=0)
+    ply = folder / f"cloud_{n}.ply"
+    write_points(ply, PointCloudData(shape.points, shape.normals if normals else None), overwrite=True)
+    xyz = folder / f"cloud_{n}.xyz"
+    columns = np.hstack([shape.points, shape.normals]) if normals else shape.points
+    np.savetxt(xyz, columns, fmt="%.6f")
+    diagonal = float(np.linalg.norm(shape.points.max(axis=0) - shape.points.min(axis=0)))
+    return ply, xyz, diagonal
+
+
+def baseline_process() -> float:
+    code = (f"import sys; sys.path.insert(0, {str(Path(__file__).parent)!r}); "
+            "from bench_stages import baseline_seconds; print(baseline_seconds())")
+    out = subprocess.run([sys.executable, "-c", code], check=True, capture_output=True, text=True)
+    return float(out.stdout.strip())
+
+
+def main(argv: list[str] | None = None) -> int:
+    parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    parser.add_argument("--sizes", default="100000,1000000")
+    parser.add_argument("--repeat", type=int, default=3)
+    parser.add_argument("--peer", type=Path, default=PEER, help=f"pcl_parts binary (default: {PEER})")
+    parser.add_argument("--no-normals", action="store_true", help="give no normals to either tool")
+    parser.add_argument("--no-lccp", action="store_true", help="skip LCCP (CPC only)")
+    args = parser.parse_args(argv)
+    sizes = [int(s) for s in args.sizes.split(",")]
+    peer = args.peer if args.peer.exists() else None
+    src = Path(__file__).resolve().parents[1] / "src"
+    env_python = [sys.executable, "-m", "pointparts", "-q", "decompose"]
+    os.environ["PYTHONPATH"] = f"{src}{os.pathsep}{os.environ.get('PYTHONPATH', '')}"
+    print(f"{platform.platform()} | cpus={os.cpu_count()} | load average before "
+          + ", ".join(f"{x:.2f}" for x in os.getloadavg()))
+    print(f"peer: {peer or 'not built: ratios against the in-process baseline'}; repeats: {args.repeat}; "
+          f"normals {'not given' if args.no_normals else 'given'}\n")
+    header = f"{'points':>10} {'pointparts s':>13} {'MB':>7} {'CPC s':>8} {'LCCP s':>8} {'baseline s':>11}" \
+             f" {'pp / CPC':>9} {'pp / LCCP':>10} {'pp / base':>10}"
+    print(header)
+    rows = []
+    with tempfile.TemporaryDirectory(prefix="pointparts-process-") as tmp:
+        folder = Path(tmp)
+        for n in sizes:
+            ply, xyz, d = write_clouds(n, folder, not args.no_normals)
+            settings = [f"{0.0075 * d:.6g}", f"{0.03 * d:.6g}", "10", "0.1", "10", "0", "1", "20"]
+            times: dict[str, list[float]] = {"pp": [], "mb": [], "cpc": [], "lccp": [], "base": []}
+            for _ in range(args.repeat):
+                out = folder / "out.ply"
+                seconds, mb = run([*env_python, str(ply), "-o", str(out), "--labels", str(folder / "l.txt"),
+                                   "--overwrite"])
+                times["pp"].append(seconds)
+                times["mb"].append(mb)
+                if peer is not None:
+                    times["cpc"].append(run([str(peer), "cpc", str(xyz), str(folder / "cpc.txt"), *settings],
+                                            folder / "cpc.err")[0])
+                    if not args.no_lccp:
+                        times["lccp"].append(run([str(peer), "lccp", str(xyz), str(folder / "lccp.txt"),
+                                                  *settings], folder / "lccp.err")[0])
+                times["base"].append(baseline_process())
+            med = {k: statistics.median(v) if v else float("nan") for k, v in times.items()}
+            rows.append((n, med))
+            print(f"{n:>10,} {med['pp']:>13.2f} {max(times['mb']):>7.0f} {med['cpc']:>8.2f} "
+                  f"{med['lccp']:>8.2f} {med['base']:>11.3f} {med['pp'] / med['cpc']:>9.2f} "
+                  f"{med['pp'] / med['lccp']:>10.2f} "
+                  f"{med['pp'] / med['base']:>10.1f}", flush=True)
+    print("\nload average after " + ", ".join(f"{x:.2f}" for x in os.getloadavg()))
+    own = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024
+    print(f"this process's own peak memory {own:.0f} MB")
+    for n, med in rows:
+        if n in TARGETS:
+            kind, limit = TARGETS[n]
+            value = med["pp"] / med["cpc"] if kind == "CPC" else med["pp"]
+            unit = "x CPC" if kind == "CPC" else "s (absolute, at this load)"
+            print(f"target {n:,} points: <= {limit:g} {unit}: {value:.2f}")
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
