@@ -86,12 +86,14 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--peer", type=Path, default=PEER, help=f"pcl_parts binary (default: {PEER})")
     parser.add_argument("--no-normals", action="store_true", help="give no normals to either tool")
     parser.add_argument("--no-lccp", action="store_true", help="skip LCCP (CPC only)")
+    parser.add_argument("--old-src", type=Path, default=None,
+                        help="also time another checkout's src (the code before a change), in the same loop")
     args = parser.parse_args(argv)
     sizes = [int(s) for s in args.sizes.split(",")]
     peer = args.peer if args.peer.exists() else None
     src = Path(__file__).resolve().parents[1] / "src"
     env_python = [sys.executable, "-m", "pointparts", "-q", "decompose"]
-    os.environ["PYTHONPATH"] = f"{src}{os.pathsep}{os.environ.get('PYTHONPATH', '')}"
+    os.environ["PYTHONPATH"] = str(src)
     print(f"{platform.platform()} | cpus={os.cpu_count()} | load average before "
           + ", ".join(f"{x:.2f}" for x in os.getloadavg()))
     print(f"peer: {peer or 'not built: ratios against the in-process baseline'}; repeats: {args.repeat}; "
@@ -105,13 +107,18 @@ def main(argv: list[str] | None = None) -> int:
         for n in sizes:
             ply, xyz, d = write_clouds(n, folder, not args.no_normals)
             settings = [f"{0.0075 * d:.6g}", f"{0.03 * d:.6g}", "10", "0.1", "10", "0", "1", "20"]
-            times: dict[str, list[float]] = {"pp": [], "mb": [], "cpc": [], "lccp": [], "base": []}
+            times: dict[str, list[float]] = {"pp": [], "mb": [], "cpc": [], "lccp": [], "base": [], "old": []}
             for _ in range(args.repeat):
                 out = folder / "out.ply"
                 seconds, mb = run([*env_python, str(ply), "-o", str(out), "--labels", str(folder / "l.txt"),
                                    "--overwrite"])
                 times["pp"].append(seconds)
                 times["mb"].append(mb)
+                if args.old_src is not None:
+                    os.environ["PYTHONPATH"] = str(args.old_src)
+                    times["old"].append(run([*env_python, str(ply), "-o", str(out), "--labels",
+                                             str(folder / "l.txt"), "--overwrite"])[0])
+                    os.environ["PYTHONPATH"] = str(src)
                 if peer is not None:
                     times["cpc"].append(run([str(peer), "cpc", str(xyz), str(folder / "cpc.txt"), *settings],
                                             folder / "cpc.err")[0])
@@ -125,6 +132,10 @@ def main(argv: list[str] | None = None) -> int:
                   f"{med['lccp']:>8.2f} {med['base']:>11.3f} {med['pp'] / med['cpc']:>9.2f} "
                   f"{med['pp'] / med['lccp']:>10.2f} "
                   f"{med['pp'] / med['base']:>10.1f}", flush=True)
+    for n, med in rows:
+        if med["old"] == med["old"]:  # not NaN: --old-src was given
+            print(f"{n:,} points: before the change {med['old']:.2f} s, "
+                  f"now / before {med['pp'] / med['old']:.2f}")
     print("\nload average after " + ", ".join(f"{x:.2f}" for x in os.getloadavg()))
     own = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024
     print(f"this process's own peak memory {own:.0f} MB")
