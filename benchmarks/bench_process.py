@@ -58,8 +58,8 @@ def run(cmd: list[str], stderr_to: Path | None = None) -> tuple[float, float]:
     return seconds, usage.ru_maxrss / 1024
 
 
-def write_clouds(n: int, folder: Path, normals: bool) -> tuple[Path, Path, float]:
-    """The cloud as binary PLY and as ASCII xyz; also its bounding-box diagonal."""
+def write_clouds(n: int, folder: Path, normals: bool, xyz_too: bool) -> tuple[Path, Path, float]:
+    """The cloud as binary PLY and (for the peer) as ASCII xyz; also its bounding-box diagonal."""
     from pointparts import PointCloudData, datasets, write_points
 
     shape = datasets.quadruped(n, random_state=0)
@@ -67,7 +67,8 @@ def write_clouds(n: int, folder: Path, normals: bool) -> tuple[Path, Path, float
     write_points(ply, PointCloudData(shape.points, shape.normals if normals else None), overwrite=True)
     xyz = folder / f"cloud_{n}.xyz"
     columns = np.hstack([shape.points, shape.normals]) if normals else shape.points
-    np.savetxt(xyz, columns, fmt="%.6f")
+    if xyz_too:
+        np.savetxt(xyz, columns, fmt="%.6f")
     diagonal = float(np.linalg.norm(shape.points.max(axis=0) - shape.points.min(axis=0)))
     return ply, xyz, diagonal
 
@@ -105,7 +106,7 @@ def main(argv: list[str] | None = None) -> int:
     with tempfile.TemporaryDirectory(prefix="pointparts-process-") as tmp:
         folder = Path(tmp)
         for n in sizes:
-            ply, xyz, d = write_clouds(n, folder, not args.no_normals)
+            ply, xyz, d = write_clouds(n, folder, not args.no_normals, peer is not None)
             settings = [f"{0.0075 * d:.6g}", f"{0.03 * d:.6g}", "10", "0.1", "10", "0", "1", "20"]
             times: dict[str, list[float]] = {"pp": [], "mb": [], "cpc": [], "lccp": [], "base": [], "old": []}
             for _ in range(args.repeat):
