@@ -7,8 +7,8 @@ The public names below are imported on first use (PEP 562), so ``import pointpar
 from __future__ import annotations
 
 import importlib
-from typing import TYPE_CHECKING, Any
 
+TYPE_CHECKING = False  # typing.TYPE_CHECKING without importing typing (type checkers read it the same)
 __version__ = "0.1.0"
 
 _SOURCES = {
@@ -79,6 +79,8 @@ __all__ = [
 ]
 
 if TYPE_CHECKING:
+    from typing import Any
+
     from . import datasets, evaluation, io
     from ._decompose import PartDecomposer, decompose
     from ._options import METHODS, MethodOptions
