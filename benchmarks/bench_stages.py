@@ -49,8 +49,8 @@ def peak_rss_mb() -> float:
     return peak / 2**20 if sys.platform == "darwin" else peak / 1024
 
 
-def baseline_seconds(repeat: int = 3) -> float:
-    """Best time of an all-pairs Dijkstra on a fixed 60 x 50 grid with fixed random weights."""
+def baseline_seconds(repeat: int = 3, timer=time.perf_counter) -> float:
+    """Best time of an all-pairs Dijkstra on a fixed 60 x 50 grid with fixed random weights (by ``timer``)."""
     from scipy.sparse import coo_array
     from scipy.sparse.csgraph import dijkstra
 
@@ -62,9 +62,9 @@ def baseline_seconds(repeat: int = 3) -> float:
     graph = coo_array((np.r_[w, w], (np.r_[a, b], np.r_[b, a])), shape=(rows * cols,) * 2).tocsr()
     best = np.inf
     for _ in range(repeat):
-        start = time.perf_counter()
+        start = timer()
         dijkstra(graph, directed=True)
-        best = min(best, time.perf_counter() - start)
+        best = min(best, timer() - start)
     return best
 
 

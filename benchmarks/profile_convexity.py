@@ -6,11 +6,14 @@ Usage::
 
 Each size runs in a fresh process (``datasets.quadruped(n, random_state=0)``, exact normals
 given unless ``--no-normals``): one warm-up call on 20,000 points, then ``decompose`` under
-``cProfile``; a stage's time is the cumulative time of the function that does it (so a
-stage includes what it calls; the profiler adds a few percent to the Python loops). With
+``cProfile`` with the process's CPU time as its clock (user + system, all threads: on a
+shared machine wall time mostly measures the other sessions); a stage's time is the
+cumulative time of the function that does it (so a stage includes what it calls; the
+profiler adds a few percent to the Python loops). With
 ``--src`` the same is run on another checkout's ``src`` (the code before a change), in the
 same loop, so both see the same load; the last column is then new / old. The fixed baseline
-of ``bench_stages.py`` is timed in every process and the times are also given as multiples of it.
+of ``bench_stages.py`` is timed (in CPU time) in every process and the times are also given as
+multiples of it.
 """
 
 from __future__ import annotations
@@ -52,16 +55,16 @@ def worker(n: int, normals_given: bool) -> None:
 
     from pointparts import datasets, decompose
 
-    base = baseline_seconds()
+    base = baseline_seconds(timer=time.process_time)
     shape = datasets.quadruped(n, random_state=0)
     normals = shape.normals if normals_given else None
     decompose(shape.points[:20000], None if normals is None else normals[:20000])
-    profile = cProfile.Profile()
-    start = time.perf_counter()
+    profile = cProfile.Profile(time.process_time)
+    start = time.process_time()
     profile.enable()
     decompose(shape.points, normals)
     profile.disable()
-    total = time.perf_counter() - start
+    total = time.process_time() - start
     stats = pstats.Stats(profile).stats
     cum: dict[str, float] = {}
     for (_, _, name), (_, _, _, ct, _) in stats.items():
