@@ -41,8 +41,8 @@ PEER = Path("/tmp/wt16/peer/pcl_parts")
 TARGETS = {100_000: ("CPC", 1.0), 1_000_000: ("seconds", 3.0), 10_000_000: ("seconds", 30.0)}
 
 
-def run(cmd: list[str], stderr_to: Path | None = None) -> tuple[float, float]:
-    """Wall seconds and peak resident memory (MB) of a child process."""
+def run(cmd: list[str], stderr_to: Path | None = None) -> tuple[float, float, float]:
+    """Wall seconds, CPU seconds (user + system) and peak resident memory (MB) of a child process."""
     start = time.perf_counter()
     err = open(stderr_to, "w") if stderr_to else subprocess.DEVNULL  # noqa: SIM115
     try:
@@ -55,7 +55,7 @@ def run(cmd: list[str], stderr_to: Path | None = None) -> tuple[float, float]:
     if os.waitstatus_to_exitcode(status) != 0:
         msg = f"{cmd[0]} failed with status {os.waitstatus_to_exitcode(status)}: {' '.join(cmd)}"
         raise RuntimeError(msg)
-    return seconds, usage.ru_maxrss / 1024
+    return seconds, usage.ru_utime + usage.ru_stime, usage.ru_maxrss / 1024
 
 
 def write_clouds(n: int, folder: Path, normals: bool, xyz_too: bool) -> tuple[Path, Path, float]:
@@ -108,21 +108,28 @@ def main(argv: list[str] | None = None) -> int:
         for n in sizes:
             ply, xyz, d = write_clouds(n, folder, not args.no_normals, peer is not None)
             settings = [f"{0.0075 * d:.6g}", f"{0.03 * d:.6g}", "10", "0.1", "10", "0", "1", "20"]
-            times: dict[str, list[float]] = {"pp": [], "mb": [], "cpc": [], "lccp": [], "base": [], "old": []}
+            times: dict[str, list[float]] = {"pp": [], "mb": [], "cpc": [], "lccp": [], "base": [], "old": [],
+                                             "pp_cpu": [], "cpc_cpu": [], "old_cpu": []}
             for _ in range(args.repeat):
                 out = folder / "out.ply"
-                seconds, mb = run([*env_python, str(ply), "-o", str(out), "--labels", str(folder / "l.txt"),
-                                   "--overwrite"])
+                labels = str(folder / "l.txt")
+                seconds, cpu, mb = run([*env_python, str(ply), "-o", str(out), "--labels", labels,
+                                        "--overwrite"])
                 times["pp"].append(seconds)
+                times["pp_cpu"].append(cpu)
                 times["mb"].append(mb)
                 if args.old_src is not None:
                     os.environ["PYTHONPATH"] = str(args.old_src)
-                    times["old"].append(run([*env_python, str(ply), "-o", str(out), "--labels",
-                                             str(folder / "l.txt"), "--overwrite"])[0])
+                    seconds, cpu, _ = run([*env_python, str(ply), "-o", str(out), "--labels",
+                                           str(folder / "l.txt"), "--overwrite"])
+                    times["old"].append(seconds)
+                    times["old_cpu"].append(cpu)
                     os.environ["PYTHONPATH"] = str(src)
                 if peer is not None:
-                    times["cpc"].append(run([str(peer), "cpc", str(xyz), str(folder / "cpc.txt"), *settings],
-                                            folder / "cpc.err")[0])
+                    seconds, cpu, _ = run([str(peer), "cpc", str(xyz), str(folder / "cpc.txt"), *settings],
+                                          folder / "cpc.err")
+                    times["cpc"].append(seconds)
+                    times["cpc_cpu"].append(cpu)
                     if not args.no_lccp:
                         times["lccp"].append(run([str(peer), "lccp", str(xyz), str(folder / "lccp.txt"),
                                                   *settings], folder / "lccp.err")[0])
@@ -136,7 +143,12 @@ def main(argv: list[str] | None = None) -> int:
     for n, med in rows:
         if med["old"] == med["old"]:  # not NaN: --old-src was given
             print(f"{n:,} points: before the change {med['old']:.2f} s, "
-                  f"now / before {med['pp'] / med['old']:.2f}")
+                  f"now / before {med['pp'] / med['old']:.2f} "
+                  f"(CPU time: {med['pp_cpu'] / med['old_cpu']:.2f})")
+    for n, med in rows:
+        if med["cpc_cpu"] == med["cpc_cpu"]:
+            print(f"{n:,} points: CPU seconds pointparts {med['pp_cpu']:.2f}, CPC {med['cpc_cpu']:.2f}, "
+                  f"ratio {med['pp_cpu'] / med['cpc_cpu']:.2f}")
     print("\nload average after " + ", ".join(f"{x:.2f}" for x in os.getloadavg()))
     own = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024
     print(f"this process's own peak memory {own:.0f} MB")
