@@ -25,15 +25,15 @@ from .._validation import (
     unit_frame,
 )
 from ..errors import NotClosedError, PointpartsWarning
-from ..graph.boundary import refine_boundaries
-from ..graph.distance import edge_distances
+from ..graph.boundary import _cut_band, fuzzy_band
+from ..graph.distance import _angular_distances, _edge_distances
 from ..graph.geodesic import geodesic_distances
-from ..graph.neighborhood import knn_graph, symmetrize
+from ..graph.neighborhood import _knn_graph, symmetrize
 from ..result import Decomposition, PartTree, relabel_sequential, subtree_sizes
 from ..sampling import random_subset
-from .inside import OccupancyGrid, occupancy_grid
+from .inside import OccupancyGrid, _occupancy_grid
 from .merge import MergeRule, MergeTree, limit_depth, members, merge_pieces, over_segment, tree_from_merges
-from .visibility import farthest_point_samples, visibility_matrix
+from .visibility import _farthest_point_samples, _visibility_matrix
 
 __all__ = ["ConvexityOptions", "convexity_decomposition"]
 
@@ -180,7 +180,7 @@ def run(points: np.ndarray, normals: np.ndarray, options: ConvexityOptions, *, n
         keep = random_subset(points, options.max_points, rng)
         points, normals = points[keep], normals[keep]
     with stage("occupancy grid"):
-        grid = occupancy_grid(points, normals, resolution=options.resolution, random_state=rng)
+        grid = _occupancy_grid(points, normals, resolution=options.resolution, rng=rng)
     if not grid.closed:
         msg = (f"the cloud does not enclose a volume (not closed, or normals not oriented; grid ambiguity "
                f"{grid.ambiguity:.2f}), so convexity is undefined")
@@ -215,11 +215,11 @@ class _Samples:
     @classmethod
     def build(cls, points: np.ndarray, normals: np.ndarray, grid: OccupancyGrid,
               options: ConvexityOptions) -> _Samples:
-        index = farthest_point_samples(points, min(options.n_samples, len(points)))
+        index = _farthest_point_samples(points, min(options.n_samples, len(points)))
         sp, sn = points[index], normals[index]
-        vis = visibility_matrix(grid, sp)
-        graph = symmetrize(knn_graph(sp, n_neighbors=_GRAPH_NEIGHBOURS))
-        edges = edge_distances(graph, sp, sn, delta=options.geodesic_weight)
+        vis = _visibility_matrix(grid, sp)
+        graph = symmetrize(_knn_graph(sp, _GRAPH_NEIGHBOURS))
+        edges = _edge_distances(graph, sp, sn, delta=options.geodesic_weight)
         dist = geodesic_distances(symmetrize(edges.weights))
         crease = symmetrize(csr_array(edges.angular.multiply(edges.concave)))
         return cls(index, sp, sn, vis, graph, dist, crease)
@@ -267,7 +267,7 @@ def _label_points(points: np.ndarray, normals: np.ndarray, samples: _Samples, pi
 
     n, s = len(points), len(samples.index)
     kd = cKDTree(points)
-    nd, ni = kd.query(points, k=min(_BAND_NEIGHBOURS, n - 1) + 1)
+    nd, ni = kd.query(points, k=min(_BAND_NEIGHBOURS, n - 1) + 1, workers=-1)
     k = _GRAPH_NEIGHBOURS
     rows = np.repeat(np.arange(n), k)
     lengths = np.maximum(nd[:, 1:k + 1].ravel(), 1e-12)
@@ -335,12 +335,20 @@ def _cut_boundaries(points: np.ndarray, normals: np.ndarray, graph: csr_array, n
     membership[np.arange(len(points)), label] = 1.0
     rows = np.flatnonzero(band)
     if rows.size:
-        votes = np.where(differs[rows], other[rows], -1)
-        second = np.array([np.bincount(v[v >= 0]).argmax() for v in votes])
+        # The most frequent other part among the neighbours (the lowest of a tie).
+        votes = np.zeros((rows.size, len(leaves)), dtype=np.int64)
+        r, c = np.nonzero(differs[rows])
+        np.add.at(votes, (r, other[rows][r, c]), 1)
+        second = votes.argmax(axis=1)
         membership[rows, label[rows]] = 0.5
         membership[rows, second] = 0.5
-    edges = edge_distances(graph, points, normals)
-    hard, _ = refine_boundaries(graph, symmetrize(edges.angular), membership, mean_angular=edges.mean_angular)
+    # The band's min cut reads the angular distance of the edges near the band and its mean over all.
+    best, second, fuzzy = fuzzy_band(membership)
+    coo = graph.tocoo()
+    angular, _ = _angular_distances(points, normals, coo.row, coo.col)
+    mean_angular = float(angular.mean()) if angular.size else 0.0
+    upper = coo.row < coo.col
+    hard = _cut_band(coo.row[upper], coo.col[upper], angular[upper], best, second, fuzzy, mean_angular)
     # A part that lies almost wholly in the band can be cut down to a few points: keep its own.
     before = np.bincount(label, minlength=len(leaves))
     shrunk = np.bincount(hard, minlength=len(leaves)) < 0.5 * before

@@ -149,12 +149,31 @@ def edge_distances(graph: csr_array, points: np.ndarray, normals: np.ndarray, *,
     if color_weight > 0 and (colors is None or np.shape(colors) != (len(points), 3)):
         msg = f"color_weight > 0 needs a colour per point, shape ({len(points)}, 3)"
         raise InvalidInputError(msg)
+    return _edge_distances(graph, points, normals, delta=delta, eta_convex=eta_convex,
+                           eta_concave=eta_concave, tol=tol, concavity=concavity, variation=variation,
+                           variation_weight=variation_weight, colors=colors, color_weight=color_weight)
+
+
+def _angular_distances(points: np.ndarray, normals: np.ndarray, i: np.ndarray, j: np.ndarray, *,
+                       eta_convex: float = 0.1, eta_concave: float = 1.0, tol: float = 0.0,
+                       concavity: str = "either") -> tuple[np.ndarray, np.ndarray]:
+    """Angular term (e,) of :func:`edge_distances` on the edges i[e] -> j[e]; also which are concave (e,)."""
+    concave = is_concave(points[i], normals[i], points[j], normals[j], tol=tol, rule=concavity)
+    cos = np.clip(np.einsum("ij,ij->i", normals[i], normals[j]), -1.0, 1.0)
+    return np.where(concave, eta_concave, eta_convex) * (1.0 - cos), concave
+
+
+def _edge_distances(graph: csr_array, points: np.ndarray, normals: np.ndarray, *, delta: float = 0.02,
+                    eta_convex: float = 0.1, eta_concave: float = 1.0, tol: float = 0.0,
+                    concavity: str = "either", variation: np.ndarray | None = None,
+                    variation_weight: float = 0.0, colors: np.ndarray | None = None,
+                    color_weight: float = 0.0) -> EdgeDistances:
+    """:func:`edge_distances` of valid arrays (the pipelines' entry: no checks, no copies)."""
     coo = csr_array(graph).tocoo()
     i, j = coo.row, coo.col
     geod = np.linalg.norm(points[j] - points[i], axis=1)
-    concave = is_concave(points[i], normals[i], points[j], normals[j], tol=tol, rule=concavity)
-    cos = np.clip(np.einsum("ij,ij->i", normals[i], normals[j]), -1.0, 1.0)
-    ang = np.where(concave, eta_concave, eta_convex) * (1.0 - cos)
+    ang, concave = _angular_distances(points, normals, i, j, eta_convex=eta_convex, eta_concave=eta_concave,
+                                      tol=tol, concavity=concavity)
     mean_geod = float(geod.mean()) if geod.size else 1.0
     mean_ang = float(ang.mean()) if ang.size else 0.0
     weight = delta * geod / max(mean_geod, 1e-300)
