@@ -5,7 +5,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from pointparts.io._lzf import compress, decompress
+from pointparts.io._lzf import compress, decompress, py_compress, py_decompress
 
 
 @pytest.mark.parametrize(
@@ -43,3 +43,29 @@ def test_known_stream():
 def test_corrupt_streams(stream, size, message):
     with pytest.raises(ValueError, match=message):
         decompress(stream, size)
+
+
+_SAMPLES = [bytes(5000), b"abcabcabcabcabcabc" * 50,
+            np.random.default_rng(0).random(2000).astype(np.float32).tobytes(),
+            np.random.default_rng(1).integers(0, 3, 9000).astype(np.uint8).tobytes()]
+
+
+@pytest.mark.parametrize("data", _SAMPLES)
+def test_pure_python_codec_round_trip(data):
+    assert py_decompress(py_compress(data), len(data)) == data
+
+
+@pytest.mark.parametrize("data", _SAMPLES)
+def test_binding_and_fallback_decode_each_other_to_the_same_bytes(data):
+    lzf = pytest.importorskip("lzf", reason="python-neo-lzf (the pcd extra) is not installed")
+    theirs = lzf.compress(data, len(data) * 2 + 16)
+    assert py_decompress(theirs, len(data)) == data  # liblzf's stream, our decoder
+    assert lzf.decompress(py_compress(data), len(data)) == data  # our stream, liblzf's decoder
+    assert compress(data) == theirs  # the binding is used when installed
+    assert decompress(theirs, len(data)) == data
+
+
+def test_binding_failure_is_explained_by_offset():
+    pytest.importorskip("lzf", reason="python-neo-lzf (the pcd extra) is not installed")
+    with pytest.raises(ValueError, match=r"literal run at byte 0 goes past the end"):
+        decompress(b"\x05ab", 6)

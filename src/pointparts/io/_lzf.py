@@ -1,14 +1,21 @@
 """LZF compression (the liblzf format that PCL's ``binary_compressed`` PCD data uses).
 
-No maintained PyPI package provides LZF as a wheel for current Pythons (``python-lzf`` is
-a source-only C extension), so the small codec is written here: the decoder is exact and
-bounds-checked; the encoder is a greedy hash-chain-free matcher that produces valid,
-reasonably compact streams.
+:func:`compress` and :func:`decompress` use liblzf itself through the ``python-neo-lzf``
+binding (module ``lzf``, the ``pcd`` extra) when it is installed: about a hundred times
+faster. Without it, the small pure-Python codec below does the same work: its decoder is
+exact and bounds-checked (and explains a corrupt stream by its byte offset, which the
+binding does not, so it also reports the binding's failures); its encoder is a greedy
+matcher whose streams liblzf decodes to the same bytes.
 """
 
 from __future__ import annotations
 
-__all__ = ["compress", "decompress"]
+try:
+    import lzf as _binding
+except ImportError:  # the optional binding is absent: the pure-Python codec does the work
+    _binding = None
+
+__all__ = ["compress", "decompress", "py_compress", "py_decompress"]
 
 _MAX_OFF = 1 << 13  # back references reach 8192 bytes
 _MAX_REF = (1 << 8) + (1 << 3)  # longest match: 264 bytes
@@ -16,7 +23,7 @@ _MAX_LIT = 1 << 5  # longest literal run: 32 bytes
 
 
 def decompress(data: bytes, size: int) -> bytes:
-    """Decode an LZF stream into exactly ``size`` bytes.
+    """Decode an LZF stream into exactly ``size`` bytes (liblzf when installed).
 
     Parameters
     ----------
@@ -38,6 +45,66 @@ def decompress(data: bytes, size: int) -> bytes:
     Examples
     --------
     >>> decompress(compress(b"abcabcabcabc"), 12)
+    b'abcabcabcabc'
+    """
+    if _binding is not None and size > 0 and data:
+        try:
+            out = _binding.decompress(bytes(data), size)
+        except ValueError:
+            out = None
+        if out is not None and len(out) == size:
+            return out
+    return py_decompress(data, size)  # also the explanation of a stream the binding refused
+
+
+def compress(data: bytes) -> bytes:
+    """Encode ``data`` as an LZF stream (liblzf when installed).
+
+    Parameters
+    ----------
+    data : bytes
+
+    Returns
+    -------
+    bytes
+
+    Examples
+    --------
+    >>> len(compress(bytes(1000))) < 100
+    True
+    """
+    data = bytes(data)
+    if _binding is not None and data:
+        # liblzf's worst case: one control byte per 32 literals.
+        out = _binding.compress(data, len(data) + len(data) // 32 + 16)
+        if out is not None:
+            return out
+    return py_compress(data)
+
+
+def py_decompress(data: bytes, size: int) -> bytes:
+    """Decode an LZF stream into exactly ``size`` bytes, in pure Python.
+
+    Parameters
+    ----------
+    data : bytes
+        Compressed stream.
+    size : int
+        Size of the decoded data.
+
+    Returns
+    -------
+    bytes
+
+    Raises
+    ------
+    ValueError
+        If the stream is corrupt (the message gives the input byte offset) or does not
+        decode to ``size`` bytes.
+
+    Examples
+    --------
+    >>> py_decompress(py_compress(b"abcabcabcabc"), 12)
     b'abcabcabcabc'
     """
     out = bytearray(size)
@@ -99,8 +166,8 @@ def _literals(out: bytearray, data: bytes, start: int, stop: int) -> None:
         start += run
 
 
-def compress(data: bytes) -> bytes:
-    """Encode ``data`` as an LZF stream that :func:`decompress` (and liblzf) decode.
+def py_compress(data: bytes) -> bytes:
+    """Encode ``data`` as an LZF stream that :func:`py_decompress` and liblzf decode, in pure Python.
 
     Parameters
     ----------
@@ -112,7 +179,7 @@ def compress(data: bytes) -> bytes:
 
     Examples
     --------
-    >>> len(compress(bytes(1000))) < 100
+    >>> len(py_compress(bytes(1000))) < 100
     True
     """
     data = bytes(data)
