@@ -31,8 +31,8 @@ def test_decompose_writes_labels_in_input_order(cloud_xyz, tmp_path, capsys):
     assert n_parts >= 2
     data = io.read_points(out)
     np.testing.assert_allclose(data.points, shape.points, rtol=1e-6, atol=1e-6)
-    assert np.array_equal(data.attributes["label"], written)
-    assert "level_0" in data.attributes and data.colors is not None
+    assert np.array_equal(data.attributes["scalar_label"], written)
+    assert "scalar_level_0" in data.attributes and data.colors is not None
     assert f"{n_parts} parts" in capsys.readouterr().out
 
 

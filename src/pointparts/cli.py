@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import argparse
+import functools
 import logging
 import sys
 import time
@@ -97,6 +98,14 @@ def _method_kwargs(args: argparse.Namespace) -> dict:
                 random_state=args.seed)
 
 
+def _add_global_options(p: argparse.ArgumentParser, *, default: object) -> None:
+    """``-q``, ``-v`` and ``--debug``, accepted before and after the subcommand."""
+    g = p.add_argument_group("output") if default is argparse.SUPPRESS else p
+    g.add_argument("-q", "--quiet", action="store_true", default=default, help="no progress on stderr")
+    g.add_argument("-v", "--verbose", action="store_true", default=default, help="detailed log on stderr")
+    g.add_argument("--debug", action="store_true", default=default, help="show the traceback of errors")
+
+
 def build_parser() -> argparse.ArgumentParser:
     """The argument parser of the ``pointparts`` command."""
     parser = argparse.ArgumentParser(
@@ -104,12 +113,14 @@ def build_parser() -> argparse.ArgumentParser:
         description="Decompose point-sampled 3D objects into a hierarchy of meaningful parts.",
     )
     parser.add_argument("--version", action="version", version=f"pointparts {__version__}")
-    parser.add_argument("-q", "--quiet", action="store_true", help="no progress on stderr")
-    parser.add_argument("-v", "--verbose", action="store_true", help="detailed log on stderr")
-    parser.add_argument("--debug", action="store_true", help="show the traceback of errors")
+    _add_global_options(parser, default=False)
+    # The same options after the subcommand; SUPPRESS leaves the value given before it alone.
+    common = argparse.ArgumentParser(add_help=False)
+    _add_global_options(common, default=argparse.SUPPRESS)
     sub = parser.add_subparsers(dest="command", metavar="COMMAND", required=True)
+    add_parser = functools.partial(sub.add_parser, parents=[common])
 
-    p = sub.add_parser("decompose", help="decompose a point cloud or mesh into parts")
+    p = add_parser("decompose", help="decompose a point cloud or mesh into parts")
     p.add_argument("input", type=Path, help="point cloud or mesh (see 'pointparts formats')")
     p.add_argument("-o", "--output", type=Path, default=None,
                    help="points with labels, levels and part colours; format by suffix "
@@ -128,13 +139,15 @@ def build_parser() -> argparse.ArgumentParser:
                    help="points sampled on the surface of a mesh input (default: 50000)")
     g.add_argument("--vertices", action="store_true",
                    help="use a mesh's vertices (area-weighted normals) instead of sampling its surface")
+    g.add_argument("--no-normals", action="store_true",
+                   help="ignore the normals of the input; the method estimates them")
     _add_decompose_options(p)
     p.set_defaults(func=_run_decompose)
 
-    p = sub.add_parser("formats", help="list the file formats that can be read and written")
+    p = add_parser("formats", help="list the file formats that can be read and written")
     p.set_defaults(func=_run_formats)
 
-    p = sub.add_parser("render", help="PNG picture of the levels of a saved decomposition")
+    p = add_parser("render", help="PNG picture of the levels of a saved decomposition")
     _add_result_arguments(p, "OUT.png")
     p.add_argument("--level", default="all", metavar="D|all",
                    help="hierarchy level to draw, or 'all' (default: all)")
@@ -150,20 +163,21 @@ def build_parser() -> argparse.ArgumentParser:
                    help="points drawn; larger clouds are subsampled for drawing only (default: 40000)")
     p.set_defaults(func=_run_render)
 
-    p = sub.add_parser("view", help="interactive HTML viewer of a saved decomposition")
+    p = add_parser("view", help="interactive HTML viewer of a saved decomposition")
     _add_result_arguments(p, "OUT.html")
     p.add_argument("--max-points", type=int, default=300000, metavar="N",
                    help="points shown; larger clouds show a subsample and say so (default: 300000)")
     p.set_defaults(func=_run_view)
 
-    p = sub.add_parser("demo", help="decompose the bundled example and write the results")
+    p = add_parser("demo", help="decompose the bundled example and write the results")
     p.add_argument("-o", "--output-dir", type=Path, default=Path("pointparts-demo"),
-                   help="folder for the outputs (default: ./pointparts-demo)")
-    p.add_argument("--overwrite", action="store_true", help="replace existing output files")
+                   help="folder for the outputs, replaced by a new run (default: ./pointparts-demo)")
+    p.add_argument("--no-normals", action="store_true",
+                   help="ignore the example's normals; the method estimates them")
     _add_decompose_options(p)
     p.set_defaults(func=_run_demo)
 
-    p = sub.add_parser("benchmark", help="score the method against the human segmentations of a "
+    p = add_parser("benchmark", help="score the method against the human segmentations of a "
                                          "Princeton Segmentation Benchmark folder")
     p.add_argument("data", type=Path, help="folder with off/<id>.off and seg/<id>/ (or seg/Benchmark/<id>/)")
     p.add_argument("--ids", nargs="+", default=None, metavar="ID", help="only these models (default: all)")
@@ -274,8 +288,9 @@ def _run_view(args: argparse.Namespace) -> int:
     return 0
 
 
-def _decompose_file(args: argparse.Namespace, source: Path, outputs: dict[str, Path | None]) -> tuple:
-    """Read ``source``, decompose it, write the requested outputs; return (data, result, seconds)."""
+def _decompose_file(args: argparse.Namespace, source: Path, outputs: dict[str, Path | None], *,
+                    overwrite: bool) -> tuple:
+    """Read ``source``, decompose it, write the requested outputs; return (data, result)."""
     from .io import (
         check_output_path,
         read_points,
@@ -289,10 +304,9 @@ def _decompose_file(args: argparse.Namespace, source: Path, outputs: dict[str, P
     # Refuse unwritable outputs before the work, not after it.
     for key, path in outputs.items():
         if path is not None:
-            check_output_path(path, overwrite=args.overwrite)
+            check_output_path(path, overwrite=overwrite)
             if key == "output":
                 writer_for(path)
-    start = time.perf_counter()
     data = read_points(source, sample=getattr(args, "sample", 50000),
                        vertices=getattr(args, "vertices", False), random_state=args.seed)
     if outputs.get("face_labels") is not None and data.faces is None:
@@ -300,29 +314,30 @@ def _decompose_file(args: argparse.Namespace, source: Path, outputs: dict[str, P
         raise InvalidInputError(msg)
     from ._decompose import decompose
 
-    result = decompose(data.points, data.normals, progress=not args.quiet, **_method_kwargs(args))
-    seconds = time.perf_counter() - start
+    normals = None if getattr(args, "no_normals", False) else data.normals
+    result = decompose(data.points, normals, progress=not args.quiet, **_method_kwargs(args))
     if outputs.get("output") is not None:
-        write_result_points(outputs["output"], data, result, overwrite=args.overwrite)
+        write_result_points(outputs["output"], data, result, overwrite=overwrite)
     if outputs.get("labels") is not None:
-        write_labels(outputs["labels"], result.labels, overwrite=args.overwrite)
+        write_labels(outputs["labels"], result.labels, overwrite=overwrite)
     if outputs.get("tree") is not None:
-        write_tree(outputs["tree"], result.tree, overwrite=args.overwrite)
+        write_tree(outputs["tree"], result.tree, overwrite=overwrite)
     if outputs.get("face_labels") is not None:
-        write_face_labels(outputs["face_labels"], data, result.labels, overwrite=args.overwrite)
-    return data, result, seconds
+        write_face_labels(outputs["face_labels"], data, result.labels, overwrite=overwrite)
+    return data, result
 
 
 def _run_decompose(args: argparse.Namespace) -> int:
+    start = time.perf_counter()
     outputs = {"output": args.output, "labels": args.labels, "tree": args.tree,
                "face_labels": args.face_labels, "png": args.png, "html": args.html}
     if all(v is None for v in outputs.values()):
         log.warning("no output requested (-o, --labels, --tree or --face-labels): the result is not saved")
-    data, result, seconds = _decompose_file(args, args.input, outputs)
+    data, result = _decompose_file(args, args.input, outputs, overwrite=args.overwrite)
     _write_views(result, data.points, args.png, args.html, overwrite=args.overwrite, required=True,
                  title=args.input.name)
     print(f"{args.input}: {len(data.points)} points, {result.n_parts} parts, "
-          f"{result.max_depth} levels, {seconds:.2f} s")
+          f"{result.max_depth} levels, {time.perf_counter() - start:.2f} s")
     return 0
 
 
@@ -339,6 +354,7 @@ def _run_formats(args: argparse.Namespace) -> int:
 
 
 def _run_demo(args: argparse.Namespace) -> int:
+    start = time.perf_counter()
     from .datasets import demo_path
 
     out = args.output_dir
@@ -346,12 +362,13 @@ def _run_demo(args: argparse.Namespace) -> int:
     outputs = {"output": out / "demo_parts.ply", "labels": out / "demo_labels.txt",
                "tree": out / "demo_tree.json", "png": out / "demo_levels.png",
                "html": out / "demo_viewer.html"}
-    data, result, seconds = _decompose_file(args, demo_path(), outputs)
-    views = _write_views(result, data.points, outputs["png"], outputs["html"], overwrite=args.overwrite,
+    # The demo's outputs are its own files: a second run replaces them.
+    data, result = _decompose_file(args, demo_path(), outputs, overwrite=True)
+    views = _write_views(result, data.points, outputs["png"], outputs["html"], overwrite=True,
                          required=False, title="pointparts demo: quadruped")
     written = [outputs[k] for k in ("output", "labels", "tree")] + views
     print(f"demo: wrote {', '.join(str(p) for p in written)}")
-    print(f"demo: {len(data.points)} points, {result.n_parts} parts, {seconds:.2f} s")
+    print(f"demo: {len(data.points)} points, {result.n_parts} parts, {time.perf_counter() - start:.1f} s")
     return 0
 
 

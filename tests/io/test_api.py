@@ -62,7 +62,9 @@ def test_write_then_read_every_point_format(tmp_path, suffix):
     atol = 1e-6 if suffix in (".las", ".laz") else 0
     np.testing.assert_allclose(r.points, d.points, rtol=0, atol=atol)
     np.testing.assert_array_equal(r.normals, d.normals)
-    np.testing.assert_array_equal(r.attributes["label"], d.attributes["label"])
+    # .xyz has no header (Open3D's reader refuses one): the label is the seventh column.
+    name = "field_6" if suffix == ".xyz" else "label"
+    np.testing.assert_array_equal(r.attributes[name], d.attributes["label"])
 
 
 def test_mesh_is_sampled_with_face_index():
@@ -105,10 +107,12 @@ def test_result_ply_has_labels_levels_and_colours(tmp_path):
     v = plyfile.PlyData.read(str(p))["vertex"]
     names = [prop.name for prop in v.properties]
     assert names == ["x", "y", "z", "nx", "ny", "nz", "red", "green", "blue", "input_red", "input_green",
-                     "input_blue", "input_label", "label", "level_0", "level_1", "level_2"]
-    assert v["label"].tolist() == res.labels.tolist()
-    assert v["level_1"].tolist() == [0] * 4 + [1] * 8
-    assert v["level_0"].tolist() == [0] * 12
+                     "input_blue", "input_label", "scalar_label", "scalar_level_0", "scalar_level_1",
+                     "scalar_level_2", "quality"]
+    assert v["scalar_label"].tolist() == res.labels.tolist()
+    assert v["quality"].dtype == np.float32 and v["quality"].tolist() == res.labels.tolist()
+    assert v["scalar_level_1"].tolist() == [0] * 4 + [1] * 8
+    assert v["scalar_level_0"].tolist() == [0] * 12
     assert v["input_label"].tolist() == list(range(12))
     colors = res.tree.colors()
     assert [v["red"][0], v["green"][0], v["blue"][0]] == colors[1].tolist()

@@ -13,7 +13,7 @@ import pytest
 
 from pointparts import cli
 from pointparts.errors import FileFormatError, InvalidInputError
-from pointparts.io import read_points
+from pointparts.io import load_result, read_points
 from pointparts.result import Decomposition, PartTree
 
 DATA = Path(__file__).parents[1] / "data"
@@ -136,18 +136,29 @@ def test_cli_writes_every_output(tmp_path, fake_method, capsys):
                        "--tree", str(tmp_path / "t.json")])
     assert status == 0, capsys.readouterr().err
     v = plyfile.PlyData.read(str(out))["vertex"]
-    assert len(v) == 12 and "segment" in v.data.dtype.names and "level_2" in v.data.dtype.names
+    assert len(v) == 12 and "segment" in v.data.dtype.names and "scalar_level_2" in v.data.dtype.names
     labels = np.loadtxt(tmp_path / "l.txt", dtype=np.int64)
-    assert labels.tolist() == v["label"].tolist()
+    assert labels.tolist() == v["scalar_label"].tolist()
     assert (tmp_path / "t.json").stat().st_size > 0
 
 
-@pytest.mark.parametrize("suffix", [".pcd", ".xyz", ".csv", ".npz"])
+@pytest.mark.parametrize("suffix", [".pcd", ".txt", ".csv", ".npz", ".las", ".laz"])
 def test_cli_output_format_by_suffix(tmp_path, fake_method, suffix):
+    if suffix in (".las", ".laz"):
+        pytest.importorskip("laspy", reason="laspy (the las extra) is not installed")
     out = tmp_path / f"parts{suffix}"
     assert cli.main(["-q", "decompose", str(DATA / "tiny.xyz"), "-o", str(out)]) == 0
     back = read_points(out)
     assert back.n_points == 12 and "label" in back.attributes and back.colors is not None
+    _, tree = load_result(out)  # render and view read every format back
+    assert tree.labels_at_depth(tree.max_depth).tolist() == back.attributes["label"].tolist()
+    raw = out.read_bytes()
+    if suffix == ".csv":
+        assert raw.startswith(b"x,y,z,") and b" " not in raw
+    if suffix == ".laz":
+        import laspy
+
+        assert laspy.read(out).header.are_points_compressed
 
 
 def test_cli_refuses_existing_output_before_working(tmp_path, fake_method, capsys):

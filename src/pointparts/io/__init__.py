@@ -56,9 +56,11 @@ MIN_POINTS = 10
 _MODULES = (ply, text, mesh, pcd, las, npy)
 _READERS: dict[str, Any] = {}
 _WRITERS: dict[str, Any] = {}
+_WRITE_OPTIONS: dict[str, dict[str, Any]] = {}  # keywords a writer needs for an extension
 for _mod in _MODULES:
     _READERS.update(_mod._readers)
     _WRITERS.update(_mod._writers)
+    _WRITE_OPTIONS.update(getattr(_mod, "_write_options", {}))
 
 _MESH_EXTENSIONS = {".off", ".obj", ".stl"}
 _DESCRIPTIONS = {
@@ -243,7 +245,8 @@ def read_points(path: str | os.PathLike, *, sample: int = 50000, vertices: bool 
     return data
 
 
-def write_points(path: str | os.PathLike, data: PointCloudData, *, overwrite: bool = False) -> None:
+def write_points(path: str | os.PathLike, data: PointCloudData, *, overwrite: bool = False,
+                 **options: Any) -> None:
     """Write a point cloud in the format named by the extension of ``path``.
 
     The file is written to a temporary sibling and renamed into place, so a failure leaves
@@ -257,6 +260,10 @@ def write_points(path: str | os.PathLike, data: PointCloudData, *, overwrite: bo
         Points and every property to write.
     overwrite : bool, default=False
         Replace an existing file.
+    **options
+        Keywords of the format's writer (``classification="label"`` for LAS,
+        ``keys="open3d"`` for NPZ, ...); the extension sets the rest (``.laz``: compressed,
+        ``.csv``: commas and a row of names).
 
     Raises
     ------
@@ -275,8 +282,9 @@ def write_points(path: str | os.PathLike, data: PointCloudData, *, overwrite: bo
     """
     path = Path(path)
     writer = writer_for(path)
+    options = {**_WRITE_OPTIONS.get(_extension(path), {}), **options}
     with atomic_output(path, overwrite=overwrite) as fh:
-        writer(fh, data)
+        writer(fh, data, **options)
 
 
 def writer_for(path: str | os.PathLike) -> Any:

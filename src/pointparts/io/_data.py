@@ -35,6 +35,9 @@ class PointCloudData:
         surface; None otherwise (when the points are the vertices, ``faces`` index them).
     source : str
         Where the data came from (a file name), used in messages.
+    las_header : laspy.LasHeader or None
+        The header of a LAS/LAZ input (point format, scales, offsets, CRS and other VLRs),
+        which :func:`pointparts.io.las.write_las` keeps; None for other inputs.
 
     Examples
     --------
@@ -51,6 +54,7 @@ class PointCloudData:
     face_index: np.ndarray | None = None
     vertices: np.ndarray | None = None
     source: str = ""
+    las_header: Any = None
 
     @property
     def n_points(self) -> int:

@@ -3,9 +3,10 @@
 Reading: scaled ``x y z`` become the points, 16-bit ``red green blue`` the colours (scaled
 to 8 bits), extra dimensions ``nx ny nz`` the normals, and every other dimension an
 attribute (extra-bytes dimensions always, standard ones unless they are zero everywhere).
-Writing: LAS 1.4 point format 7 (with colours) or 6, every
-attribute that is not a standard dimension of that format (``label``, ``level_<d>``,
-normals, ...) as an extra-bytes dimension, which CloudCompare shows as a scalar field.
+Writing: the input's header (point format, scales, offsets, CRS) when the points came
+from a LAS file, else LAS 1.4 point format 7 (with colours) or 6; every attribute that is
+not a standard dimension of that format (``label``, ``level_<d>``, normals, ...) as an
+extra-bytes dimension, which CloudCompare shows as a scalar field.
 """
 
 from __future__ import annotations
@@ -117,7 +118,8 @@ def read_las(file: str | os.PathLike | IO[bytes]) -> PointCloudData:
         v = np.array(las[d])
         if d in extra or v.any():
             attributes[d] = v
-    return PointCloudData(points=points, normals=normals, colors=colors, attributes=attributes, source=name)
+    return PointCloudData(points=points, normals=normals, colors=colors, attributes=attributes, source=name,
+                          las_header=las.header)
 
 
 def _extra_type(values: np.ndarray) -> np.dtype:
@@ -137,12 +139,22 @@ def _scale(span: float) -> float:
     return max(10.0 ** math.ceil(math.log10(span / 2.0e9)), 1e-9)
 
 
-def write_las(file: str | os.PathLike | IO[bytes], data: PointCloudData, *,
-              compress: bool | None = None) -> None:
-    """Write LAS 1.4 (or LAZ) with attributes as standard or extra-bytes dimensions.
+def _fits(points: np.ndarray, offsets: np.ndarray, scales: np.ndarray) -> bool:
+    if not len(points):
+        return True
+    ints = np.round((points - offsets) / scales)
+    return bool(np.all(np.abs(ints) < 2**31 - 1))
 
-    Coordinates are stored as int32 with a power-of-ten scale chosen from the extent (at
-    least 1e-9), so they read back to within half that scale.
+
+def write_las(file: str | os.PathLike | IO[bytes], data: PointCloudData, *,
+              compress: bool | None = None, classification: str | None = None) -> None:
+    """Write LAS (or LAZ) with attributes as standard or extra-bytes dimensions.
+
+    A LAS input (``data.las_header``) keeps its version, point format, scales, offsets,
+    CRS and other VLRs; colours are written only when its point format has them. Otherwise
+    the file is LAS 1.4, point format 7 (with colours) or 6, coordinates stored as int32
+    with a power-of-ten scale chosen from the extent (at least 1e-9), so they read back to
+    within half that scale.
 
     Parameters
     ----------
@@ -151,7 +163,11 @@ def write_las(file: str | os.PathLike | IO[bytes], data: PointCloudData, *,
     data : PointCloudData
         What to write; colours are stored as 16-bit (``c * 257``).
     compress : bool or None, default=None
-        Write LAZ; None decides by a ``.laz`` file name.
+        Write LAZ (compressed by laspy's lazrs backend); None decides by a ``.laz`` file name.
+    classification : str or None, default=None
+        An attribute (such as ``"label"``, values 0..255) to write as the standard
+        ``classification`` dimension too; an input classification then moves to the
+        extra dimension ``input_classification``.
 
     Raises
     ------
@@ -169,24 +185,49 @@ def write_las(file: str | os.PathLike | IO[bytes], data: PointCloudData, *,
     name = source_name(file)
     if compress is None:
         compress = name.lower().endswith(".laz")
-    fmt = 7 if data.colors is not None else 6
-    header = laspy.LasHeader(point_format=fmt, version="1.4")
-    standard = set(laspy.PointFormat(fmt).dimension_names)
     pts = data.points
-    if len(pts):
-        low, high = pts.min(axis=0), pts.max(axis=0)
-        offset = np.floor((low + high) / 2.0)
-        span = float(np.max(np.abs(np.concatenate([high - offset, low - offset]))))
+    source = data.las_header
+    if source is not None:
+        fmt = source.point_format.id
+        header = laspy.LasHeader(point_format=fmt, version=source.version)
+        header.offsets, header.scales = source.offsets, source.scales
+        header.global_encoding = source.global_encoding  # the WKT bit of the CRS among them
+        header.system_identifier = source.system_identifier
+        # Every VLR but the extra-bytes description, which laspy writes anew for our dimensions.
+        header.vlrs.extend(v for v in source.vlrs if not (v.user_id == "LASF_Spec" and v.record_id == 4))
+        header.evlrs = list(source.evlrs or [])
+        if not _fits(pts, header.offsets, header.scales):
+            msg = f"{name}: the points do not fit the input's LAS scale and offset"
+            raise FileFormatError(msg)
     else:
-        offset, span = np.zeros(3), 1.0
-    header.offsets = offset
-    header.scales = np.full(3, _scale(span))
+        fmt = 7 if data.colors is not None else 6
+        header = laspy.LasHeader(point_format=fmt, version="1.4")
+        if len(pts):
+            low, high = pts.min(axis=0), pts.max(axis=0)
+            offset = np.floor((low + high) / 2.0)
+            span = float(np.max(np.abs(np.concatenate([high - offset, low - offset]))))
+        else:
+            offset, span = np.zeros(3), 1.0
+        header.offsets = offset
+        header.scales = np.full(3, _scale(span))
+    standard = set(laspy.PointFormat(fmt).dimension_names)
     extras: dict[str, np.ndarray] = {}
     if data.normals is not None:
         for i, c in enumerate(("nx", "ny", "nz")):
             extras[c] = data.normals[:, i]
     std_values: dict[str, np.ndarray] = {}
-    for key, v in data.attributes.items():
+    attributes = dict(data.attributes)
+    if classification is not None:
+        values = np.asarray(attributes[classification])
+        if values.size and (values.min() < 0 or values.max() > 255):
+            msg = f"{name}: {classification!r} holds values outside 0..255, which classification cannot"
+            raise FileFormatError(msg)
+        if "classification" in attributes and classification != "classification":
+            attributes["input_classification"] = attributes.pop("classification")
+        std_values["classification"] = values.astype(np.uint8)
+    for key, v in attributes.items():
+        if key in std_values:
+            continue
         if key in standard and key not in _SKIP:
             std_values[key] = np.asarray(v)
         else:
@@ -194,7 +235,7 @@ def write_las(file: str | os.PathLike | IO[bytes], data: PointCloudData, *,
     header.add_extra_dims([laspy.ExtraBytesParams(name=k, type=_extra_type(v)) for k, v in extras.items()])
     las = laspy.LasData(header)
     las.x, las.y, las.z = pts[:, 0], pts[:, 1], pts[:, 2]
-    if data.colors is not None:
+    if data.colors is not None and "red" in standard:
         rgb = data.colors.astype(np.uint16) * 257
         las.red, las.green, las.blue = rgb[:, 0], rgb[:, 1], rgb[:, 2]
     for key, v in std_values.items():
@@ -216,3 +257,4 @@ def write_las(file: str | os.PathLike | IO[bytes], data: PointCloudData, *,
 
 _readers = {".las": read_las, ".laz": read_las}
 _writers = {".las": write_las, ".laz": write_las}
+_write_options = {".las": {"compress": False}, ".laz": {"compress": True}}

@@ -126,6 +126,8 @@ def read_npz(file: str | os.PathLike | IO[bytes]) -> PointCloudData:
         except (ValueError, OSError, zipfile.BadZipFile) as exc:
             msg = f"{name}: not a valid NPZ file: {exc}"
             raise FileFormatError(msg) from None
+    if "points" not in arrays and "positions" in arrays:  # Open3D's tensor point cloud keys
+        arrays["points"] = arrays.pop("positions")
     if "points" not in arrays:
         msg = f"{name}: NPZ archive has no 'points' array (found: {', '.join(arrays) or 'none'})"
         raise FileFormatError(msg)
@@ -141,6 +143,8 @@ def read_npz(file: str | os.PathLike | IO[bytes]) -> PointCloudData:
             if v.shape != shape:
                 msg = f"{name}: {key!r} must have shape {shape}, got {v.shape}"
                 raise FileFormatError(msg)
+            if key == "colors" and v.dtype.kind == "f":  # Open3D's colours: floats in [0, 1]
+                v = np.round(np.clip(v, 0.0, 1.0) * 255.0)
             out[key] = v.astype(np.uint8) if key == "colors" else v.astype(np.float64)
     faces = arrays.pop("faces", None)
     if faces is not None and (faces.ndim != 2 or faces.shape[1] != 3):
@@ -195,7 +199,7 @@ def write_npy(file: str | os.PathLike | IO[bytes], data: PointCloudData) -> None
     _save(file, np.save, table, allow_pickle=False)
 
 
-def write_npz(file: str | os.PathLike | IO[bytes], data: PointCloudData) -> None:
+def write_npz(file: str | os.PathLike | IO[bytes], data: PointCloudData, *, keys: str = "pointparts") -> None:
     """Write a compressed ``.npz`` archive (``points``, ``normals``, ``colors``, ``faces``, attributes).
 
     Parameters
@@ -204,6 +208,10 @@ def write_npz(file: str | os.PathLike | IO[bytes], data: PointCloudData) -> None
         Destination.
     data : PointCloudData
         What to write; faces are stored only when the points are the mesh vertices.
+    keys : {'pointparts', 'open3d'}, default='pointparts'
+        ``open3d``: the keys of Open3D's tensor point cloud (``o3d.t.io.read_point_cloud``):
+        ``positions``, ``normals`` and ``colors`` as float32 in [0, 1]; the attributes
+        keep their names. :func:`read_npz` reads both.
 
     Examples
     --------
@@ -212,11 +220,15 @@ def write_npz(file: str | os.PathLike | IO[bytes], data: PointCloudData) -> None
     >>> read_npz(io.BytesIO(buf.getvalue())).colors.dtype
     dtype('uint8')
     """
-    arrays: dict[str, np.ndarray] = {"points": data.points}
+    if keys not in ("pointparts", "open3d"):
+        msg = f"keys must be 'pointparts' or 'open3d', got {keys!r}"
+        raise FileFormatError(msg)
+    o3d = keys == "open3d"
+    arrays: dict[str, np.ndarray] = {"positions" if o3d else "points": data.points}
     if data.normals is not None:
         arrays["normals"] = data.normals
     if data.colors is not None:
-        arrays["colors"] = data.colors
+        arrays["colors"] = (data.colors / np.float32(255)).astype(np.float32) if o3d else data.colors
     if data.faces is not None and data.face_index is None:
         arrays["faces"] = data.faces
     for key, v in data.attributes.items():

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import dataclasses
 import json
 import os
 from pathlib import Path
@@ -15,8 +16,8 @@ from ..result import Decomposition, PartTree, tree_from_levels
 from ._atomic import atomic_output
 from ._data import PointCloudData
 
-__all__ = ["face_labels", "load_result", "result_data", "write_face_labels", "write_labels",
-           "write_result_points", "write_tree"]
+__all__ = ["face_labels", "load_result", "ply_result_names", "result_data", "write_face_labels",
+           "write_labels", "write_result_points", "write_tree"]
 
 
 def load_result(
@@ -81,7 +82,7 @@ def load_result(
                    f"but {name} has {data.n_points}")
             raise InvalidInputError(msg)
         return data.points, part_tree
-    attrs = data.attributes
+    attrs = _unprefixed(data.attributes)
     depths = sorted(int(k[6:]) for k in attrs if k.startswith("level_") and k[6:].isdigit())
     if depths:
         if depths != list(range(depths[0], depths[0] + len(depths))) or depths[0] > 1:
@@ -99,6 +100,54 @@ def load_result(
     except InvalidInputError as exc:
         msg = f"{name}: {exc}"
         raise InvalidInputError(msg) from None
+
+
+_PLY_PREFIX = "scalar_"
+"""CloudCompare loads a PLY vertex property as a scalar field when its name starts so."""
+
+
+def _unprefixed(attributes: dict[str, np.ndarray]) -> dict[str, np.ndarray]:
+    """``scalar_label``/``scalar_level_<d>`` of our PLY files under their plain names."""
+    out = dict(attributes)
+    for key, values in attributes.items():
+        plain = key[len(_PLY_PREFIX):]
+        if key.startswith(_PLY_PREFIX) and (plain == "label" or plain.startswith("level_")):
+            out.setdefault(plain, values)
+    return out
+
+
+def ply_result_names(data: PointCloudData) -> PointCloudData:
+    """The result properties under the names that CloudCompare and MeshLab show.
+
+    ``label`` and ``level_<d>`` become ``scalar_label`` and ``scalar_level_<d>``
+    (CloudCompare loads a property as a scalar field only under a ``scalar_`` name), and a
+    float ``quality`` holds the label too (the one vertex scalar MeshLab loads). The part
+    colours are the vertex colours, which every viewer shows.
+
+    Parameters
+    ----------
+    data : PointCloudData
+        As made by :func:`result_data`.
+
+    Returns
+    -------
+    PointCloudData
+        A shallow copy with renamed attributes.
+
+    Examples
+    --------
+    >>> d = PointCloudData(np.zeros((2, 3)), attributes={"label": np.array([0, 1]),
+    ...                                                  "level_0": np.array([0, 0])})
+    >>> sorted(ply_result_names(d).attributes)
+    ['quality', 'scalar_label', 'scalar_level_0']
+    """
+    attributes: dict[str, np.ndarray] = {}
+    for key, values in data.attributes.items():
+        ours = key == "label" or (key.startswith("level_") and key[6:].isdigit())
+        attributes[_PLY_PREFIX + key if ours else key] = values
+    if "label" in data.attributes and "quality" not in attributes:
+        attributes["quality"] = np.asarray(data.attributes["label"], dtype=np.float32)
+    return dataclasses.replace(data, attributes=attributes)
 
 
 def _labels_bytes(path: Path, labels: np.ndarray) -> bytes:
@@ -214,24 +263,27 @@ def result_data(data: PointCloudData, result: Decomposition) -> PointCloudData:
     normals = data.normals if data.normals is not None else np.asarray(result.normals, dtype=np.float64)
     return PointCloudData(points=data.points, normals=normals, colors=colors, attributes=attributes,
                           faces=data.faces, face_index=data.face_index, vertices=data.vertices,
-                          source=data.source)
+                          source=data.source, las_header=data.las_header)
 
 
 def write_result_points(path: str | os.PathLike, data: PointCloudData, result: Decomposition, *,
-                        overwrite: bool = False) -> None:
+                        overwrite: bool = False, **options: Any) -> None:
     """Write every input point and property with the decomposition's labels and colours.
 
     Parameters
     ----------
     path : str or PathLike
-        Output file, format by extension (PLY shows ``label`` and ``level_<d>`` as scalar
-        fields in CloudCompare and MeshLab).
+        Output file, format by extension; a PLY file names the labels as
+        :func:`ply_result_names` says, so that CloudCompare and MeshLab show them
+        (docs/FORMATS.md lists what each tool shows of each format).
     data : PointCloudData
         The input as read.
     result : Decomposition
         Its decomposition; see :func:`result_data` for the fields added.
     overwrite : bool, default=False
         Replace an existing file.
+    **options
+        Keywords of the format's writer (see :func:`pointparts.io.write_points`).
 
     Raises
     ------
@@ -242,7 +294,10 @@ def write_result_points(path: str | os.PathLike, data: PointCloudData, result: D
     """
     from . import write_points
 
-    write_points(path, result_data(data, result), overwrite=overwrite)
+    out = result_data(data, result)
+    if Path(path).suffix.lower() == ".ply":
+        out = ply_result_names(out)
+    write_points(path, out, overwrite=overwrite, **options)
 
 
 def face_labels(data: PointCloudData, labels: Any) -> np.ndarray:

@@ -227,33 +227,10 @@ def _columns(name: str, table: np.ndarray, header: list[str] | None, pts: bool,
                           attributes=attributes, source=name)
 
 
-def write_text(file: str | os.PathLike | IO[bytes], data: PointCloudData, *,
-               delimiter: str | None = None) -> None:
-    """Write a text point cloud with a header line naming the columns.
+_STYLES = ("csv", "txt", "xyz", "pts")
 
-    Parameters
-    ----------
-    file : str, PathLike or binary file
-        Destination; a ``.csv`` name gets commas and a plain header, others spaces and a
-        ``//`` header (which CloudCompare reads as column names).
-    data : PointCloudData
-        What to write; floats are written with 17 significant digits, so they read back
-        exactly.
-    delimiter : str or None, default=None
-        Column separator; None chooses by the file extension.
 
-    Examples
-    --------
-    >>> import io
-    >>> buf = io.BytesIO()
-    >>> write_text(buf, PointCloudData(np.array([[0.5, 1, 2]]), attributes={"label": np.array([3])}))
-    >>> buf.getvalue().decode()
-    '//x y z label\\n0.5 1 2 3\\n'
-    """
-    name = source_name(file)
-    csv = name.lower().endswith(".csv")
-    if delimiter is None:
-        delimiter = "," if csv else " "
+def _text_columns(data: PointCloudData) -> tuple[list[str], list[np.ndarray]]:
     names = ["x", "y", "z"]
     cols: list[np.ndarray] = [data.points[:, i] for i in range(3)]
     if data.normals is not None:
@@ -265,15 +242,73 @@ def write_text(file: str | os.PathLike | IO[bytes], data: PointCloudData, *,
     for key, v in data.attributes.items():
         names.append(key)
         cols.append(np.asarray(v))
+    return names, cols
+
+
+def _pts_columns(data: PointCloudData) -> tuple[list[str], list[np.ndarray]]:
+    """Leica's ``x y z intensity [r g b]``: the label as intensity, the colours if any."""
+    n = data.n_points
+    intensity = next((np.asarray(data.attributes[k]) for k in ("label", "intensity") if k in data.attributes),
+                     np.zeros(n, dtype=np.int64))
+    names = ["x", "y", "z", "intensity"]
+    cols = [data.points[:, 0], data.points[:, 1], data.points[:, 2], intensity]
+    if data.colors is not None:
+        names += ["red", "green", "blue"]
+        cols += [data.colors[:, i] for i in range(3)]
+    return names, cols
+
+
+def write_text(file: str | os.PathLike | IO[bytes], data: PointCloudData, *, style: str = "txt") -> None:
+    """Write a text point cloud in the layout the readers of its extension expect.
+
+    Parameters
+    ----------
+    file : str, PathLike or binary file
+        Destination.
+    data : PointCloudData
+        What to write; floats are written with 17 significant digits, so they read back
+        exactly.
+    style : {'txt', 'csv', 'xyz', 'pts'}, default='txt'
+        ``csv``: comma separated, a first row of column names (RFC 4180, as spreadsheets and
+        pandas read it). ``txt``: space separated, a plain first line of names (our reader
+        and CloudCompare's ASCII import take it as the header). ``xyz``: space separated,
+        no header, the columns in the order ``x y z [nx ny nz] [red green blue]`` then the
+        attributes (Open3D's ``.xyz`` reader refuses any header line). ``pts``: Leica's
+        layout, a first line with the point count, then ``x y z intensity [r g b]`` with the
+        ``label`` attribute as the intensity (Open3D's reader takes 4, 6 or 7 columns only).
+        :func:`pointparts.io.write_points` picks the style from the extension.
+
+    Examples
+    --------
+    >>> import io
+    >>> d = PointCloudData(np.array([[0.5, 1, 2]]), attributes={"label": np.array([3])})
+    >>> buf = io.BytesIO()
+    >>> write_text(buf, d, style="csv")
+    >>> buf.getvalue().decode()
+    'x,y,z,label\\n0.5,1,2,3\\n'
+    >>> buf = io.BytesIO()
+    >>> write_text(buf, d, style="pts")
+    >>> buf.getvalue().decode()
+    '1\\n0.5 1 2 3\\n'
+    """
+    if style not in _STYLES:
+        msg = f"style must be one of {', '.join(_STYLES)}, got {style!r}"
+        raise FileFormatError(msg)
+    names, cols = _pts_columns(data) if style == "pts" else _text_columns(data)
+    delimiter = "," if style == "csv" else " "
+    head = {"csv": delimiter.join(names), "txt": delimiter.join(names), "xyz": "",
+            "pts": str(data.n_points)}[style]
     formats = ["%d" if np.asarray(c).dtype.kind in "iub" else "%.17g" for c in cols]
     table = np.column_stack([np.asarray(c, dtype=np.float64) for c in cols])
-    head = delimiter.join(names) if csv else "//" + delimiter.join(names)
+    options = dict(fmt=formats, delimiter=delimiter, header=head, comments="")
     if isinstance(file, (str, os.PathLike)):
         with open(file, "wb") as fh:
-            np.savetxt(fh, table, fmt=formats, delimiter=delimiter, header=head, comments="")
+            np.savetxt(fh, table, **options)
     else:
-        np.savetxt(file, table, fmt=formats, delimiter=delimiter, header=head, comments="")
+        np.savetxt(file, table, **options)
 
 
 _readers = {".xyz": read_text, ".pts": read_text, ".txt": read_text, ".csv": read_text}
 _writers = {".xyz": write_text, ".pts": write_text, ".txt": write_text, ".csv": write_text}
+_write_options = {".xyz": {"style": "xyz"}, ".pts": {"style": "pts"}, ".txt": {"style": "txt"},
+                  ".csv": {"style": "csv"}}

@@ -249,5 +249,5 @@ def write_html(
     page = page.replace("<head>", f"<head><title>{page_title}</title><style>body{{margin:0}}</style>", 1)
     with atomic_output(path, overwrite=overwrite) as fh:
         fh.write(page.encode("utf-8"))
-    log.info("wrote %s", path)
+    log.debug("wrote %s", path)
     return path

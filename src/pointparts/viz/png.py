@@ -314,5 +314,5 @@ def save_png(
     fig = render_levels(points, tree, **kwargs)
     with atomic_output(path, overwrite=overwrite) as fh:
         fig.savefig(fh, dpi=_DPI, format="png", facecolor="white")
-    log.info("wrote %s", path)
+    log.debug("wrote %s", path)
     return path
