@@ -31,6 +31,8 @@ from ._validation import (
     unit_frame,
 )
 from .errors import InvalidInputError, NotClosedError, NotFittedError, PointpartsWarning
+from .io import read_points
+from .io.objects import is_foreign_object
 from .normals import estimate_normals
 from .normals import smooth_normals as _smooth_normals
 from .result import Decomposition
@@ -91,8 +93,11 @@ def decompose(
 
     Parameters
     ----------
-    points : (n, 3) array-like
-        Point positions (any float dtype); n >= 10.
+    points : (n, 3) array-like or object
+        Point positions (any float dtype); n >= 10. Or an Open3D, trimesh or PyVista point
+        cloud or mesh, or a torch tensor, whose normals are used when ``normals`` is None;
+        a mesh is sampled as :func:`pointparts.io.read_points` samples it (the labels are
+        those of its samples).
     normals : (n, 3) array-like, optional
         Outward normals; estimated from the points (PCA, oriented by a spanning tree) when omitted.
     method : {"convexity", "fuzzy"} or options object, default="convexity"
@@ -155,6 +160,9 @@ def decompose(
     >>> result.n_parts, result.labels.shape, result.params["method"]
     (3, (2000,), 'convexity')
     """
+    if is_foreign_object(points):  # Open3D, trimesh, PyVista, torch: read like a file
+        data = read_points(points, random_state=random_state)
+        points, normals = data.points, data.normals if normals is None else normals
     points = check_points(points, min_points=MIN_POINTS)
     normals_given = normals is not None
     if normals_given:

@@ -19,9 +19,10 @@ import numpy as np
 from .._validation import check_int
 from ..errors import FileFormatError, InvalidInputError
 from ..sampling import face_normals, sample_surface
-from . import las, mesh, npy, pcd, ply, text
+from . import las, mesh, npy, pcd, ply, text, vtk
 from ._atomic import atomic_output, check_output_path
 from ._data import PointCloudData
+from .objects import from_object
 from .results import (
     face_labels,
     load_result,
@@ -53,7 +54,7 @@ log = logging.getLogger(__name__)
 MIN_POINTS = 10
 """Fewest points the decomposition can work with; :func:`read_points` refuses fewer."""
 
-_MODULES = (ply, text, mesh, pcd, las, npy)
+_MODULES = (ply, text, mesh, pcd, las, npy, vtk)
 _READERS: dict[str, Any] = {}
 _WRITERS: dict[str, Any] = {}
 _WRITE_OPTIONS: dict[str, dict[str, Any]] = {}  # keywords a writer needs for an extension
@@ -77,6 +78,8 @@ _DESCRIPTIONS = {
     ".laz": ("LAZ (compressed LAS) LiDAR points", "las"),
     ".npy": ("NumPy array (n, 3)/(n, 6) or structured array with named fields", None),
     ".npz": ("NumPy archive: points, normals, colors, faces and per-point arrays", None),
+    ".vtp": ("VTK XML polygonal data (ParaView, PyVista): every property a point-data array", "vtk"),
+    ".vtk": ("legacy VTK polygonal data (ParaView, CloudCompare)", "vtk"),
 }
 
 
@@ -103,6 +106,8 @@ def available_formats() -> dict[str, dict[str, Any]]:
         installed = True
         if extra == "las":
             installed = las.laspy_available()
+        elif extra == "vtk":
+            installed = vtk.vtk_available()
         out[ext] = {"description": desc, "read": ext in _READERS, "write": ext in _WRITERS,
                     "extra": extra, "installed": installed}
     return out
@@ -176,14 +181,16 @@ def _mesh_to_points(name: str, data: PointCloudData, *, sample: int, vertices: b
                           vertices=verts, source=name)
 
 
-def read_points(path: str | os.PathLike, *, sample: int = 50000, vertices: bool = False,
+def read_points(path: Any, *, sample: int = 50000, vertices: bool = False,
                 random_state: int | np.random.Generator | None = 0) -> PointCloudData:
-    """Read a point cloud or mesh file, chosen by its extension.
+    """Read a point cloud or mesh file, chosen by its extension, or another library's object.
 
     Parameters
     ----------
-    path : str or PathLike
-        Input file; see :func:`available_formats` for the extensions.
+    path : str, PathLike or object
+        Input file; see :func:`available_formats` for the extensions. Or an Open3D,
+        trimesh or PyVista point cloud or mesh, or a torch tensor (see
+        :func:`pointparts.io.objects.from_object`); a mesh object is sampled like a file.
     sample : int, default=50000
         Points sampled (area-weighted) on the surface of a mesh input.
     vertices : bool, default=False
@@ -218,6 +225,13 @@ def read_points(path: str | os.PathLike, *, sample: int = 50000, vertices: bool 
     (12, 3)
     """
     sample = check_int(sample, name="sample", minimum=MIN_POINTS)
+    if not isinstance(path, (str, os.PathLike)):
+        data = from_object(path)
+        if data.faces is not None:
+            data = _mesh_to_points(data.source, data, sample=sample, vertices=vertices,
+                                   random_state=random_state)
+        _check_read(data.source, data)
+        return data
     path = Path(path)
     name = os.fspath(path)
     if not path.exists():
