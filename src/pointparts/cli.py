@@ -124,7 +124,8 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("input", type=Path, help="point cloud or mesh (see 'pointparts formats')")
     p.add_argument("-o", "--output", type=Path, default=None,
                    help="points with labels, levels and part colours; format by suffix "
-                        "(.ply, .pcd, .las/.laz, .xyz/.txt/.csv, .npy/.npz)")
+                        "(.ply, .pcd, .las/.laz, .xyz/.pts/.txt/.csv, .npy/.npz, .vtp/.vtk); "
+                        "for a mesh input .ply/.obj/.off write the mesh with a label and colour per face")
     p.add_argument("--labels", type=Path, default=None, help="one label per input point (.txt or .npy)")
     p.add_argument("--tree", type=Path, default=None, help="part tree as JSON")
     p.add_argument("--face-labels", type=Path, default=None, metavar="OUT.txt",
@@ -292,6 +293,7 @@ def _decompose_file(args: argparse.Namespace, source: Path, outputs: dict[str, P
                     overwrite: bool) -> tuple:
     """Read ``source``, decompose it, write the requested outputs; return (data, result)."""
     from .io import (
+        MESH_OUTPUTS,
         check_output_path,
         read_points,
         write_face_labels,
@@ -302,13 +304,17 @@ def _decompose_file(args: argparse.Namespace, source: Path, outputs: dict[str, P
     )
 
     # Refuse unwritable outputs before the work, not after it.
-    for key, path in outputs.items():
+    for path in outputs.values():
         if path is not None:
             check_output_path(path, overwrite=overwrite)
-            if key == "output":
-                writer_for(path)
     data = read_points(source, sample=getattr(args, "sample", 50000),
                        vertices=getattr(args, "vertices", False), random_state=args.seed)
+    output = outputs.get("output")
+    if output is not None and data.faces is not None and output.suffix.lower() in MESH_OUTPUTS:
+        if output.suffix.lower() == ".obj":
+            check_output_path(output.with_suffix(".mtl"), overwrite=overwrite)
+    elif output is not None:
+        writer_for(output)
     if outputs.get("face_labels") is not None and data.faces is None:
         msg = f"{source}: --face-labels needs a mesh input (.off, .obj, .stl or a PLY with faces)"
         raise InvalidInputError(msg)

@@ -24,16 +24,19 @@ from ._atomic import atomic_output, check_output_path
 from ._data import PointCloudData
 from .objects import from_object
 from .results import (
+    MESH_OUTPUTS,
     face_labels,
     load_result,
     result_data,
     write_face_labels,
     write_labels,
+    write_result_mesh,
     write_result_points,
     write_tree,
 )
 
 __all__ = [
+    "MESH_OUTPUTS",
     "MIN_POINTS",
     "PointCloudData",
     "available_formats",
@@ -45,6 +48,7 @@ __all__ = [
     "write_face_labels",
     "write_labels",
     "write_points",
+    "write_result_mesh",
     "write_result_points",
     "write_tree",
 ]

@@ -18,7 +18,7 @@ from ._data import PointCloudData, source_name
 from .ply import _read_bytes
 from .text import _decode
 
-__all__ = ["read_off", "read_trimesh", "write_off"]
+__all__ = ["parts_mtl", "read_off", "read_trimesh", "write_off", "write_parts_obj", "write_parts_off"]
 
 
 def _strip(line: str) -> str:
@@ -219,6 +219,92 @@ def read_trimesh(file: str | os.PathLike | IO[bytes], *, file_type: str | None =
     faces = np.asarray(loaded.faces, dtype=np.int64).reshape(-1, 3)
     return PointCloudData(points=np.asarray(loaded.vertices, dtype=np.float64).copy(),
                           faces=faces if len(faces) else None, source=name)
+
+
+def _write_bytes(file: str | os.PathLike | IO[bytes], out: bytes) -> None:
+    if isinstance(file, (str, os.PathLike)):
+        with open(file, "wb") as fh:
+            fh.write(out)
+    else:
+        file.write(out)
+
+
+def write_parts_off(file: str | os.PathLike | IO[bytes], vertices: np.ndarray, faces: np.ndarray,
+                    face_colors: np.ndarray) -> None:
+    """Write a mesh as ASCII OFF with an RGB colour on every face (MeshLab shows them).
+
+    Parameters
+    ----------
+    file : str, PathLike or binary file
+        Destination.
+    vertices : (v, 3) float
+    faces : (f, 3) int
+    face_colors : (f, 3) uint8
+
+    Examples
+    --------
+    >>> buf = io.BytesIO()
+    >>> write_parts_off(buf, np.eye(3), np.array([[0, 1, 2]]), np.array([[255, 0, 0]], np.uint8))
+    >>> buf.getvalue().decode().splitlines()[-1]
+    '3 0 1 2 255 0 0'
+    """
+    buf = io.StringIO()
+    buf.write(f"OFF\n{len(vertices)} {len(faces)} 0\n")
+    np.savetxt(buf, np.asarray(vertices, dtype=np.float64), fmt="%.17g")
+    rows = np.column_stack([np.full(len(faces), 3), np.asarray(faces), np.asarray(face_colors, dtype=np.int64)])
+    np.savetxt(buf, rows, fmt="%d")
+    _write_bytes(file, buf.getvalue().encode())
+
+
+def write_parts_obj(file: str | os.PathLike | IO[bytes], vertices: np.ndarray, faces: np.ndarray,
+                    face_labels: np.ndarray, mtl_name: str | None = None) -> None:
+    """Write a mesh as OBJ with one group (``g part_<k>``) and one material per part.
+
+    Parameters
+    ----------
+    file : str, PathLike or binary file
+        Destination.
+    vertices : (v, 3) float
+    faces : (f, 3) int
+    face_labels : (f,) int
+        Part of every face; the faces are written part by part.
+    mtl_name : str, optional
+        Material library file the OBJ refers to (``mtllib``), whose ``part_<k>`` materials
+        :func:`parts_mtl` writes; Blender and MeshLab colour the parts by them.
+
+    Examples
+    --------
+    >>> buf = io.BytesIO()
+    >>> write_parts_obj(buf, np.eye(3), np.array([[0, 1, 2]]), np.array([4]))
+    >>> buf.getvalue().decode().splitlines()[-3:]
+    ['g part_4', 'usemtl part_4', 'f 1 2 3']
+    """
+    face_labels = np.asarray(face_labels, dtype=np.int64)
+    buf = io.StringIO()
+    buf.write("# pointparts: one group per part\n")
+    if mtl_name:
+        buf.write(f"mtllib {mtl_name}\n")
+    np.savetxt(buf, np.asarray(vertices, dtype=np.float64), fmt="v %.17g %.17g %.17g")
+    faces = np.asarray(faces, dtype=np.int64) + 1
+    for label in np.unique(face_labels):
+        buf.write(f"g part_{label}\nusemtl part_{label}\n")
+        np.savetxt(buf, faces[face_labels == label], fmt="f %d %d %d")
+    _write_bytes(file, buf.getvalue().encode())
+
+
+def parts_mtl(colors: dict[int, np.ndarray]) -> bytes:
+    """An MTL material library with one diffuse colour ``part_<k>`` per part.
+
+    Examples
+    --------
+    >>> parts_mtl({0: np.array([255, 0, 0])}).decode().splitlines()[:2]
+    ['newmtl part_0', 'Kd 1 0 0']
+    """
+    lines = []
+    for label, rgb in sorted(colors.items()):
+        kd = " ".join(f"{c / 255:.6g}" for c in np.asarray(rgb, dtype=np.float64))
+        lines += [f"newmtl part_{label}", f"Kd {kd}", "Ka 0 0 0", "illum 1", ""]
+    return "\n".join(lines).encode()
 
 
 _readers = {".off": read_off, ".obj": read_trimesh, ".stl": read_trimesh}

@@ -234,7 +234,8 @@ def _ply_dtype(values: np.ndarray) -> np.dtype:
 
 
 def write_ply(file: str | os.PathLike | IO[bytes], data: PointCloudData, *, text: bool = False,
-              byte_order: str = "<") -> None:
+              byte_order: str = "<", face_colors: np.ndarray | None = None,
+              face_attributes: dict[str, np.ndarray] | None = None) -> None:
     """Write points, normals, colours and attributes as PLY (a mesh when it is one).
 
     Parameters
@@ -249,6 +250,10 @@ def write_ply(file: str | os.PathLike | IO[bytes], data: PointCloudData, *, text
         ASCII instead of binary.
     byte_order : {'<', '>'}, default='<'
         Byte order of binary files.
+    face_colors : (f, 3) uint8, optional
+        A colour per face (``red green blue`` of the face element), for a mesh.
+    face_attributes : dict of str to (f,) array, optional
+        Other per-face properties, for a mesh.
 
     Examples
     --------
@@ -277,8 +282,15 @@ def write_ply(file: str | os.PathLike | IO[bytes], data: PointCloudData, *, text
         vertex[k] = v
     elements = [plyfile.PlyElement.describe(vertex, "vertex")]
     if data.faces is not None and data.face_index is None and len(data.faces):
-        faces = np.empty(len(data.faces), dtype=[("vertex_indices", "i4", (3,))])
-        faces["vertex_indices"] = data.faces
+        face_fields = [("vertex_indices", np.asarray(data.faces), np.dtype("i4"))]
+        if face_colors is not None:
+            face_fields += [(c, np.asarray(face_colors)[:, i], np.dtype("u1"))
+                            for i, c in enumerate(("red", "green", "blue"))]
+        face_fields += [(k, np.asarray(v), _ply_dtype(v)) for k, v in (face_attributes or {}).items()]
+        faces = np.empty(len(data.faces), dtype=[(k, dt, (3,)) if k == "vertex_indices" else (k, dt)
+                                                 for k, _, dt in face_fields])
+        for k, v, _ in face_fields:
+            faces[k] = v
         elements.append(plyfile.PlyElement.describe(faces, "face", len_types={"vertex_indices": "u1"}))
     ply = plyfile.PlyData(elements, text=text, byte_order=byte_order)
     if isinstance(file, (str, os.PathLike)):

@@ -16,8 +16,8 @@ from ..result import Decomposition, PartTree, tree_from_levels
 from ._atomic import atomic_output
 from ._data import PointCloudData
 
-__all__ = ["face_labels", "load_result", "ply_result_names", "result_data", "write_face_labels",
-           "write_labels", "write_result_points", "write_tree"]
+__all__ = ["MESH_OUTPUTS", "face_labels", "load_result", "ply_result_names", "result_data", "write_face_labels",
+           "write_labels", "write_result_mesh", "write_result_points", "write_tree"]
 
 
 def load_result(
@@ -62,7 +62,9 @@ def load_result(
     """
     from . import read_points
 
-    data = read_points(path)
+    # A labelled mesh (write_result_mesh) carries the levels on its vertices; a tree
+    # describes the points that decompose read, the samples of a mesh.
+    data = read_points(path, vertices=tree is None)
     name = os.fspath(path)
     if tree is not None:
         tree_name = os.fspath(tree)
@@ -275,7 +277,8 @@ def write_result_points(path: str | os.PathLike, data: PointCloudData, result: D
     path : str or PathLike
         Output file, format by extension; a PLY file names the labels as
         :func:`ply_result_names` says, so that CloudCompare and MeshLab show them
-        (docs/FORMATS.md lists what each tool shows of each format).
+        (docs/FORMATS.md lists what each tool shows of each format). For a mesh input,
+        ``.ply``, ``.obj`` and ``.off`` get the labelled mesh (:func:`write_result_mesh`).
     data : PointCloudData
         The input as read.
     result : Decomposition
@@ -294,10 +297,89 @@ def write_result_points(path: str | os.PathLike, data: PointCloudData, result: D
     """
     from . import write_points
 
+    if data.faces is not None and Path(path).suffix.lower() in MESH_OUTPUTS:
+        write_result_mesh(path, data, result, overwrite=overwrite)
+        return
     out = result_data(data, result)
     if Path(path).suffix.lower() == ".ply":
         out = ply_result_names(out)
     write_points(path, out, overwrite=overwrite, **options)
+
+
+MESH_OUTPUTS = (".ply", ".obj", ".off")
+"""Extensions that :func:`write_result_points` writes as a labelled mesh for a mesh input."""
+
+
+def write_result_mesh(path: str | os.PathLike, data: PointCloudData, result: Decomposition, *,
+                      overwrite: bool = False) -> None:
+    """Write the input mesh with a label and a colour on every face.
+
+    The faces take their labels as :func:`face_labels` says; the vertices take the labels
+    of their nearest points at every level (for a sampled mesh; the vertices themselves
+    when they were the points).
+
+    - ``.ply``: vertices with ``scalar_label``, ``scalar_level_<d>``, ``quality`` and the part
+      colours; faces with ``red green blue``, ``label`` and a float ``quality``.
+    - ``.obj``: one group ``g part_<k>`` per part, its faces, and a material ``part_<k>`` of
+      the part's colour in ``<name>.mtl`` beside it.
+    - ``.off``: an RGB colour on every face.
+
+    Parameters
+    ----------
+    path : str or PathLike
+        ``.ply``, ``.obj`` or ``.off``.
+    data : PointCloudData
+        A mesh read by :func:`pointparts.io.read_points` (``faces`` set).
+    result : Decomposition
+        Its decomposition.
+    overwrite : bool, default=False
+        Replace existing files.
+
+    Raises
+    ------
+    InvalidInputError
+        If ``data`` is not a mesh, the result does not match it, or a file exists.
+    FileFormatError
+        If the extension is not a mesh format.
+    """
+    from scipy.spatial import cKDTree
+
+    from . import mesh as mesh_io
+    from .ply import write_ply
+
+    path = Path(path)
+    ext = path.suffix.lower()
+    if ext not in MESH_OUTPUTS:
+        msg = f"{path}: a labelled mesh is written as {', '.join(MESH_OUTPUTS)}, not {ext!r}"
+        raise FileFormatError(msg)
+    per_face = face_labels(data, result.labels)
+    points = result_data(data, result)
+    label_colors = np.zeros((int(result.labels.max()) + 1, 3), dtype=np.uint8)
+    label_colors[result.labels] = points.colors
+    face_colors = label_colors[per_face]
+    if data.face_index is None:
+        vertices, nearest = data.points, np.arange(data.n_points)
+    else:
+        vertices = np.asarray(data.vertices)
+        nearest = cKDTree(data.points).query(vertices)[1]
+    if ext == ".obj":
+        mtl = path.with_suffix(".mtl")
+        with atomic_output(mtl, overwrite=overwrite) as fh:
+            fh.write(mesh_io.parts_mtl({int(k): label_colors[k] for k in np.unique(per_face)}))
+        with atomic_output(path, overwrite=overwrite) as fh:
+            mesh_io.write_parts_obj(fh, vertices, data.faces, per_face, mtl_name=mtl.name)
+        return
+    if ext == ".off":
+        with atomic_output(path, overwrite=overwrite) as fh:
+            mesh_io.write_parts_off(fh, vertices, data.faces, face_colors)
+        return
+    ours = {k: v for k, v in points.attributes.items() if k == "label" or k.startswith("level_")}
+    vertex_data = ply_result_names(PointCloudData(
+        points=vertices, colors=points.colors[nearest], faces=data.faces,
+        attributes={k: np.asarray(v)[nearest] for k, v in ours.items()}))
+    with atomic_output(path, overwrite=overwrite) as fh:
+        write_ply(fh, vertex_data, face_colors=face_colors,
+                  face_attributes={"label": per_face.astype(np.int32), "quality": per_face.astype(np.float32)})
 
 
 def face_labels(data: PointCloudData, labels: Any) -> np.ndarray:
