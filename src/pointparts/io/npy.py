@@ -210,8 +210,9 @@ def write_npz(file: str | os.PathLike | IO[bytes], data: PointCloudData, *, keys
         What to write; faces are stored only when the points are the mesh vertices.
     keys : {'pointparts', 'open3d'}, default='pointparts'
         ``open3d``: the keys of Open3D's tensor point cloud (``o3d.t.io.read_point_cloud``):
-        ``positions``, ``normals`` and ``colors`` as float32 in [0, 1]; the attributes
-        keep their names. :func:`read_npz` reads both.
+        ``positions``, ``normals`` and ``colors`` as float32 in [0, 1], the attributes
+        under their names, uncompressed (Open3D cannot read a compressed archive).
+        :func:`read_npz` reads both.
 
     Examples
     --------
@@ -236,7 +237,7 @@ def write_npz(file: str | os.PathLike | IO[bytes], data: PointCloudData, *, keys
             msg = f"attribute name {key!r} clashes with an NPZ array of the same name"
             raise FileFormatError(msg)
         arrays[key] = np.asarray(v)
-    _save(file, np.savez_compressed, **arrays)
+    _save(file, np.savez if o3d else np.savez_compressed, **arrays)  # Open3D reads no compressed archive
 
 
 _readers = {".npy": read_npy, ".npz": read_npz}
