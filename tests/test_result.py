@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-import colorsys
 import json
 
 import numpy as np
@@ -188,15 +187,6 @@ def test_empty_part_tree_is_rejected():
 # ----------------------------------------------------------------------------- colours
 
 
-def hue(rgb: np.ndarray) -> float:
-    return colorsys.rgb_to_hsv(*(rgb / 255.0))[0]
-
-
-def circular(a: float, b: float) -> float:
-    d = abs(a - b) % 1.0
-    return min(d, 1.0 - d)
-
-
 def wide_tree() -> PartTree:
     """Root with 3 children; child 1 has 4 children; its first child has 3 children."""
     parent = [-1, 0, 0, 0, 1, 1, 1, 1, 4, 4, 4]
@@ -215,19 +205,38 @@ def test_colors_shape_dtype_and_derivation(tree):
     np.testing.assert_array_equal(colors, tree.colors())  # deterministic
     for node in range(tree.n_nodes):
         kids = tree.children(node)
-        # Siblings are told apart.
-        assert len({tuple(colors[k]) for k in kids}) == len(kids)
-        if tree.depth[node] == 0:
-            continue
-        # Below the first level, the largest child (the first on ties) keeps its parent's colour
-        # exactly, and the others take hues near the parent's, closer the deeper they are.
-        kids = kids[np.argsort(-tree.size[kids], kind="stable")]
-        for rank, kid in enumerate(kids):
-            if rank == 0:
-                np.testing.assert_array_equal(colors[kid], colors[node])
-            else:
-                spread = 0.7 ** (tree.depth[kid] - 1) * 0.35 * ((rank + 1) // 2)
-                assert circular(hue(colors[kid]), hue(colors[node])) <= spread + 0.01
+        if len(kids):
+            # The largest child (the first on ties) keeps its parent's colour exactly.
+            largest = kids[np.argsort(-tree.size[kids], kind="stable")][0]
+            np.testing.assert_array_equal(colors[largest], colors[node])
+    for d in range(tree.max_depth + 1):
+        # Every part of a level has a colour of its own (siblings and cousins alike).
+        shown = np.unique(tree.nodes_at_depth(d))
+        assert len({tuple(colors[k]) for k in shown}) == len(shown)
+
+
+def test_colors_stay_apart_at_deep_levels():
+    # A chain of binary splits 12 levels deep: the old hue-offset scheme made the deep siblings
+    # nearly the same colour; now every two parts of a level have two different palette colours.
+    parent, depth = [-1], [0]
+    tip = 0
+    for d in range(1, 13):
+        parent += [tip, tip]
+        depth += [d, d]
+        tip = len(parent) - 2
+    n = len(parent)
+    leaves = [k for k in range(n) if k not in parent]
+    size = np.zeros(n, dtype=np.int64)
+    size[leaves] = 1
+    for k in range(n - 1, 0, -1):  # children come after their parents
+        size[parent[k]] += size[k]
+    tree = PartTree(parent=np.array(parent), depth=np.array(depth), size=size,
+                    representative=np.zeros(n, dtype=np.int64), weight=np.ones(n), point_node=np.array(leaves))
+    colors = tree.colors().astype(float)
+    for d in range(1, 13):
+        shown = np.unique(tree.nodes_at_depth(d))
+        gaps = [np.abs(colors[a] - colors[b]).max() for i, a in enumerate(shown) for b in shown[i + 1:]]
+        assert min(gaps) >= 20, d  # the closest two palette colours differ by 23 in a channel
 
 
 def test_colors_of_a_single_node_tree():

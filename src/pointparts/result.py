@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-import colorsys
 from dataclasses import dataclass, field
 from typing import Any
 
@@ -13,7 +12,13 @@ from .errors import InvalidInputError
 
 __all__ = ["Decomposition", "PartTree", "relabel_sequential", "subtree_sizes", "tree_from_levels"]
 
-_HUE_DECAY = 0.7  # how much closer to its parent's hue a child's is at every level
+# Kelly's (1965) 22 colours of maximum contrast without white and black, the ones that stand
+# out best on a white page first.
+_PALETTE = np.array([
+    (0, 103, 165), (190, 0, 50), (243, 195, 0), (135, 86, 146), (243, 132, 0), (161, 202, 241),
+    (0, 136, 86), (230, 143, 172), (194, 178, 128), (132, 132, 130), (249, 147, 121), (96, 78, 151),
+    (246, 166, 0), (179, 68, 108), (220, 211, 0), (136, 45, 23), (141, 182, 0), (101, 69, 34),
+    (226, 88, 34), (43, 61, 38)], dtype=np.uint8)
 TREE_FORMAT = "pointparts-tree"
 TREE_VERSION = 1
 
@@ -151,34 +156,56 @@ class PartTree:
         return relabel_sequential(self.nodes_at_depth(depth))
 
     def colors(self) -> np.ndarray:
-        """An RGB colour per node that stays stable from level to level.
+        """An RGB colour per node: parts shown together differ, and a part keeps its colour.
 
-        The largest child of a node keeps its parent's colour; the others take hues spread
-        around it, less far the deeper they are, so a part's colour derives from its parent's.
+        Colours come from a categorical palette (Kelly's 20 colours of maximum contrast).
+        When a part splits, its largest child keeps the part's colour (so a level's picture
+        changes only where the parts do); the other children take the first palette colours
+        that no part of that level has, so siblings and every part of a level are told apart
+        while a level has at most 20 parts (past that, colours repeat as far apart as the
+        palette allows).
 
         Returns
         -------
         (n_nodes, 3) uint8
+
+        Examples
+        --------
+        >>> tree = PartTree(parent=np.array([-1, 0, 0]), depth=np.array([0, 1, 1]),
+        ...                 size=np.array([3, 2, 1]), representative=np.zeros(3, int),
+        ...                 weight=np.ones(3), point_node=np.array([1, 1, 2]))
+        >>> tree.colors().tolist()
+        [[0, 103, 165], [0, 103, 165], [190, 0, 50]]
         """
-        hue = np.zeros(self.n_nodes)
-        sat = np.zeros(self.n_nodes)
-        val = np.full(self.n_nodes, 0.8)
-        golden = 0.618033988749895
-        for node in range(self.n_nodes):
-            kids = self.children(node)
-            kids = kids[np.argsort(-self.size[kids], kind="stable")]  # the largest child first
-            for rank, kid in enumerate(kids):
-                if self.depth[kid] == 1:
-                    hue[kid] = (0.08 + rank * golden) % 1.0
-                    sat[kid], val[kid] = 0.75, 0.9
-                else:
-                    spread = _HUE_DECAY ** (self.depth[kid] - 1)
-                    offset = 0.0 if rank == 0 else spread * ((rank + 1) // 2) * (-1) ** rank * 0.35
-                    hue[kid] = (hue[node] + offset) % 1.0
-                    sat[kid] = sat[node] if rank == 0 else max(0.45, sat[node] - 0.2 * (rank % 2))
-                    val[kid] = val[node] if rank == 0 else max(0.5, val[node] - 0.15 * (1 + rank % 3) / 2)
-        rgb = [colorsys.hsv_to_rgb(h, s, v) for h, s, v in zip(hue, sat, val, strict=True)]
-        return np.round(np.array(rgb) * 255).astype(np.uint8)
+        slot = np.zeros(self.n_nodes, dtype=np.int64)
+        count = len(_PALETTE)
+        visible = [0]  # the parts of the current level, as nodes
+        for _ in range(int(self.depth.max(initial=0))):  # one level deeper each time
+            nxt: list[int] = []
+            used: set[int] = set()
+            splits = []
+            for node in visible:
+                kids = self.children(node)
+                if len(kids) == 0:
+                    nxt.append(node)
+                    used.add(int(slot[node]))
+                    continue
+                kids = kids[np.argsort(-self.size[kids], kind="stable")]  # the largest child first
+                slot[kids[0]] = slot[node]
+                used.add(int(slot[node]))
+                nxt.extend(kids.tolist())
+                splits.append(kids[1:])
+            cursor = 0
+            for rest in splits:
+                for kid in rest:
+                    free = next((c for c in range(count) if c not in used), None)
+                    if free is None:  # more parts than colours: cycle, away from the last ones
+                        free = cursor % count
+                        cursor += 1
+                    slot[kid] = free
+                    used.add(free)
+            visible = nxt
+        return _PALETTE[slot % count]
 
     def to_dict(self) -> dict[str, Any]:
         """JSON-safe dictionary (schema in docs/FORMATS.md, ``format`` = "pointparts-tree")."""
