@@ -61,9 +61,17 @@ def test_dropdown_switches_levels_with_the_right_parts(table):
         node = tree.nodes_at_depth(d)
         np.testing.assert_array_equal(_decode(update["marker.color"][0]), node)
         custom = _decode(update["customdata"][0])
-        np.testing.assert_array_equal(custom[:, 0], node)  # hover: part id
+        np.testing.assert_array_equal(custom[:, 0], node)  # hover: tree node
         np.testing.assert_array_equal(custom[:, 1], tree.size[node])  # hover: part size
-        assert "part %{customdata[0]}" in update["hovertemplate"][0]
+        np.testing.assert_array_equal(custom[:, 2], tree.labels_at_depth(d))  # hover: label, as in the files
+        assert "part %{customdata[2]}" in update["hovertemplate"][0]
+        # The legend of the level: a coloured square, the label and the size of every part.
+        legend = button.args[1]["annotations"][-1]["text"]
+        for label in np.unique(tree.labels_at_depth(d)):
+            at = np.flatnonzero(tree.labels_at_depth(d) == label)[0]
+            r, g, b = tree.colors()[node[at]]
+            assert f'<span style="color:rgb({r},{g},{b})">\u25a0</span> {label}: {tree.size[node[at]]:,}' in legend
+    assert fig.layout.annotations[-1].text == menu.buttons[-1].args[1]["annotations"][-1]["text"]
     trace = fig.data[0]
     assert len(trace.x) == len(points)
     # Colour scale: node i is drawn in tree.colors()[i].

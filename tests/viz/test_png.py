@@ -172,6 +172,23 @@ def test_level_rows_and_probability_row(table):
     assert one.canvas.get_width_height() == (300, 200)
 
 
+def test_every_level_has_a_legend_of_labels_sizes_and_colours(table):
+    points, tree = table
+    fig = render_levels(points, tree, views=("front", "back"), size=(800, 600))
+    legends = [ax.get_legend() for ax in fig.axes if ax.get_legend() is not None]
+    assert len(legends) == tree.max_depth  # one per level row, beside its last view
+    for d, legend in zip(range(1, tree.max_depth + 1), legends, strict=True):
+        labels, nodes = tree.labels_at_depth(d), tree.nodes_at_depth(d)
+        texts = [t.get_text() for t in legend.get_texts()]
+        expected = []
+        for label in np.unique(labels):
+            node = nodes[np.flatnonzero(labels == label)[0]]
+            expected.append((f"{label}: {tree.size[node]:,}", tree.colors()[node]))
+        assert texts == [text for text, _ in expected]
+        for patch, (_, rgb) in zip(legend.get_patches(), expected, strict=True):
+            np.testing.assert_allclose(np.array(patch.get_facecolor()[:3]) * 255, rgb, atol=0.5)
+
+
 def test_default_size_follows_rows_and_views(table):
     points, tree = table
     fig = render_levels(points, tree, views=("front", "back", "left"))

@@ -10,8 +10,8 @@ from .._validation import check_int, check_option, check_points
 from ..errors import InvalidInputError
 from ..result import Decomposition, PartTree
 
-__all__ = ["FRAMES", "VIEWS", "VIEW_AXES", "check_levels", "check_membership", "frame_axes", "unpack_tree",
-           "view_basis"]
+__all__ = ["FRAMES", "VIEWS", "VIEW_AXES", "check_levels", "check_membership", "frame_axes", "legend_entries",
+           "unpack_tree", "view_basis"]
 
 VIEWS = ("front", "back", "left", "right", "top", "bottom")
 """Names of the views, see :func:`view_basis`."""
@@ -150,3 +150,23 @@ def unpack_tree(tree: Any, membership: Any, n_points: int) -> tuple[PartTree, np
         msg = f"tree describes {tree.n_points} points but points has {n_points}"
         raise InvalidInputError(msg)
     return tree, None if membership is None else check_membership(membership, n_points)
+
+
+def legend_entries(tree: PartTree, depth: int) -> list[tuple[str, np.ndarray]]:
+    """The legend of a level: ``("<label>: <points>", rgb)`` per part, by label.
+
+    The label is the part's number at that level, as ``labels_at_depth`` (and the
+    ``level_<d>`` property of the files) gives it; the colour is the part's node colour.
+
+    Examples
+    --------
+    >>> from pointparts import tree_from_levels
+    >>> tree = tree_from_levels([[0, 0, 1]])
+    >>> [text for text, _ in legend_entries(tree, 1)]
+    ['0: 2', '1: 1']
+    """
+    nodes = tree.nodes_at_depth(depth)
+    labels = tree.labels_at_depth(depth)
+    first = np.unique(labels, return_index=True)[1]
+    colors = tree.colors()
+    return [(f"{int(labels[i])}: {int(tree.size[nodes[i]]):,}", colors[nodes[i]]) for i in first]

@@ -20,7 +20,7 @@ import numpy as np
 from .._validation import check_int, check_points, check_random_state
 from ..errors import InvalidInputError, MissingDependencyError
 from ..result import Decomposition, PartTree
-from ._views import check_levels, frame_axes, unpack_tree
+from ._views import check_levels, frame_axes, legend_entries, unpack_tree
 
 __all__ = ["viewer_figure", "write_html"]
 
@@ -143,9 +143,10 @@ def viewer_figure(
         node = tree.nodes_at_depth(d)
         k = len(np.unique(node))
         node = node[keep]
-        custom = np.stack([node, tree.size[node]], axis=1).astype("<i4")
-        template = (f"<b>part %{{customdata[0]}}</b><br>%{{customdata[1]:,}} points"
-                    f"<extra>level {d}</extra>")
+        label = tree.labels_at_depth(d)[keep]
+        custom = np.stack([node, tree.size[node], label], axis=1).astype("<i4")
+        template = (f"<b>part %{{customdata[2]}}</b> (tree node %{{customdata[0]}})<br>"
+                    f"%{{customdata[1]:,}} points<extra>level {d}</extra>")
         per_level.append((d, k, node.astype(node_dtype), custom, template))
 
     d0, _, node0, custom0, template0 = per_level[-1]
@@ -156,19 +157,20 @@ def viewer_figure(
                     cmin=-0.5, cmax=tree.n_nodes - 0.5, showscale=False, line=dict(width=0)),
         customdata=custom0, hovertemplate=template0, name="points",
     )
-    buttons = [
-        dict(label=f"level {d}: {k} part{'s' if k != 1 else ''}", method="restyle",
-             args=[{"marker.color": [_typed_array(node)], "customdata": [_typed_array(custom)],
-                    "hovertemplate": [template]}])
-        for d, k, node, custom, template in per_level
-    ]
-    axes = frame_axes(pts, "box")
-    eye = 1.8 * axes[2]
-    fig = go.Figure(trace)
     annotations = []
     if notice:
         annotations.append(dict(text=notice, xref="paper", yref="paper", x=0.0, y=1.0, xanchor="left",
                                 yanchor="bottom", showarrow=False, font=dict(size=13, color="#a33")))
+    buttons = [
+        dict(label=f"level {d}: {k} part{'s' if k != 1 else ''}", method="update",
+             args=[{"marker.color": [_typed_array(node)], "customdata": [_typed_array(custom)],
+                    "hovertemplate": [template]}, {"annotations": [*annotations, _legend(tree, d)]}])
+        for d, k, node, custom, template in per_level
+    ]
+    annotations.append(_legend(tree, d0))
+    axes = frame_axes(pts, "box")
+    eye = 1.8 * axes[2]
+    fig = go.Figure(trace)
     fig.update_layout(
         title=dict(text=title) if title else None,
         template="plotly_white",
@@ -185,6 +187,21 @@ def viewer_figure(
         ),
     )
     return fig
+
+
+_LEGEND_ROWS = 30  # parts listed in the legend; the rest are counted
+
+
+def _legend(tree: PartTree, depth: int) -> dict:
+    """The legend of a level as a plotly annotation: a coloured square, label and size per part."""
+    entries = legend_entries(tree, depth)
+    lines = [f'<span style="color:rgb({r},{g},{b})">\u25a0</span> {text}'
+             for text, (r, g, b) in entries[:_LEGEND_ROWS]]
+    if len(entries) > _LEGEND_ROWS:
+        lines.append(f"... {len(entries) - _LEGEND_ROWS} more")
+    return dict(text="<b>part: points</b><br>" + "<br>".join(lines), xref="paper", yref="paper", x=1.0, y=0.98,
+                xanchor="right", yanchor="top", align="left", showarrow=False, font=dict(size=13),
+                bgcolor="rgba(255,255,255,0.8)", name="legend")
 
 
 def write_html(

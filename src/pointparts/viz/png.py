@@ -2,9 +2,10 @@
 
 Points are drawn as an orthographic projection, nearest points last (painter's order) and
 slightly brighter than far ones, so that the shape reads without a 3D renderer. Colours come
-from :meth:`PartTree.colors`, in which a child's colour derives from its parent's, so a part
-keeps its hue from level to level. matplotlib is an optional extra (``pointparts[render]``)
-imported only inside the functions that draw.
+from :meth:`PartTree.colors`: the parts of a level all differ, and a part that does not split
+keeps its colour from level to level. Each level has a legend: every part's label (the
+value of ``level_<d>`` in the files) and its size. matplotlib is an optional extra
+(``pointparts[render]``) imported only inside the functions that draw.
 """
 
 from __future__ import annotations
@@ -20,7 +21,7 @@ import numpy as np
 from .._validation import check_int, check_option, check_points, check_random_state
 from ..errors import InvalidInputError, MissingDependencyError
 from ..result import Decomposition, PartTree
-from ._views import FRAMES, VIEW_AXES, VIEWS, check_levels, frame_axes, unpack_tree
+from ._views import FRAMES, VIEW_AXES, VIEWS, check_levels, frame_axes, legend_entries, unpack_tree
 
 __all__ = ["render_levels", "save_png"]
 
@@ -32,6 +33,7 @@ log = logging.getLogger(__name__)
 # triple is right-handed (right x up = toward), so no view is a mirror image.
 
 _DPI = 100
+_LEGEND_ROWS = 24  # parts listed in a level's legend; the rest are counted
 
 
 def _require_matplotlib() -> Any:
@@ -192,6 +194,7 @@ def render_levels(
     max_points = check_int(max_points, name="max_points", minimum=1)
     rng = check_random_state(random_state)
     Figure, FigureCanvasAgg = _require_matplotlib()
+    from matplotlib.patches import Patch
 
     n = len(pts)
     keep = np.arange(n)
@@ -203,9 +206,11 @@ def render_levels(
     palette = tree.colors().astype(np.float64) / 255.0
 
     rows: list[tuple[str, Any]] = []
+    legends: dict[int, list[tuple[str, np.ndarray]]] = {}
     for d in depths:
         node = tree.nodes_at_depth(d)[keep]
         k = len(np.unique(tree.nodes_at_depth(d)))
+        legends[len(rows)] = legend_entries(tree, d)
         rows.append((f"level {d}: {k} part{'s' if k != 1 else ''}", palette[node]))
     if member is not None:
         rows.append(("first split: P(most likely part)", member[keep].max(axis=1)))
@@ -247,6 +252,16 @@ def render_levels(
             ax.set_aspect("equal", adjustable="datalim")
             ax.set_title(f"{label} ({view})", fontsize=fontsize)
             ax.set_axis_off()
+        if r in legends:
+            entries = legends[r]
+            handles = [Patch(facecolor=rgb / 255.0, label=text) for text, rgb in entries[:_LEGEND_ROWS]]
+            if len(entries) > _LEGEND_ROWS:
+                handles.append(Patch(facecolor="none", edgecolor="none",
+                                     label=f"... {len(entries) - _LEGEND_ROWS} more"))
+            grid[r, -1].legend(handles=handles, title="part: points", loc="center left",
+                               bbox_to_anchor=(1.0, 0.5), fontsize=fontsize * 0.8,
+                               title_fontsize=fontsize * 0.85, frameon=False,
+                               ncols=1 + (len(handles) - 1) // 12)
         if values.ndim == 1:
             bar = fig.colorbar(sc, ax=list(grid[r]), shrink=0.85, pad=0.01)
             bar.set_label("probability", fontsize=fontsize)
