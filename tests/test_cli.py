@@ -10,6 +10,7 @@ import pytest
 
 from pointparts import datasets, io
 from pointparts.cli import main
+from pointparts.errors import InvalidInputError
 
 
 @pytest.fixture(scope="module")
@@ -115,3 +116,37 @@ def test_python_m_runs_the_cli():
     done = subprocess.run([sys.executable, "-m", "pointparts", "--version"], capture_output=True, text=True,
                           check=False)
     assert done.returncode == 0 and done.stdout.startswith("pointparts ")
+
+
+def test_global_options_after_the_subcommand(cloud_xyz, tmp_path, capsys):
+    path, _ = cloud_xyz
+    labels = tmp_path / "labels.txt"
+    assert main(["decompose", str(path), "--labels", str(labels), "--method", "fuzzy", "--parts", "2",
+                 "-q"]) == 0
+    assert capsys.readouterr().err == ""  # -q after the subcommand silences the progress
+    with pytest.raises(InvalidInputError):  # --debug after the subcommand shows the error itself
+        main(["decompose", str(tmp_path / "nope.ply"), "--labels", str(tmp_path / "l.txt"), "--debug"])
+    assert main(["-q", "decompose", str(tmp_path / "nope.ply"), "--labels", str(tmp_path / "l.txt")]) == 1
+
+
+def test_no_normals_ignores_the_input_normals(cloud_xyz, tmp_path):
+    from pointparts import decompose
+
+    path, shape = cloud_xyz
+    labels = tmp_path / "labels.txt"
+    assert main(["-q", "decompose", str(path), "--labels", str(labels), "--no-normals", "--method", "fuzzy",
+                 "--parts", "3"]) == 0
+    expected = decompose(shape.points, None, method="fuzzy", n_parts=3)
+    assert np.array_equal(np.loadtxt(labels, dtype=np.int64), expected.labels)
+
+
+@pytest.mark.slow
+def test_demo_twice_replaces_its_outputs_and_prints_each_once(tmp_path, capsys):
+    out = tmp_path / "demo"
+    for _ in range(2):
+        assert main(["-q", "demo", "-o", str(out)]) == 0
+        printed = capsys.readouterr()
+        lines = printed.out.splitlines()
+        assert len(lines) == 2 and all(lines), printed.out  # no stray empty line
+        written = lines[0].removeprefix("demo: wrote ").split(", ")
+        assert len(written) == len(set(written)) and str(out / "demo_parts.ply") in written

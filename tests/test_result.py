@@ -231,7 +231,8 @@ def test_colors_stay_apart_at_deep_levels():
     for k in range(n - 1, 0, -1):  # children come after their parents
         size[parent[k]] += size[k]
     tree = PartTree(parent=np.array(parent), depth=np.array(depth), size=size,
-                    representative=np.zeros(n, dtype=np.int64), weight=np.ones(n), point_node=np.array(leaves))
+                    representative=np.zeros(n, dtype=np.int64), weight=np.ones(n),
+                    point_node=np.array(leaves))
     colors = tree.colors().astype(float)
     for d in range(1, 13):
         shown = np.unique(tree.nodes_at_depth(d))

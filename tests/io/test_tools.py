@@ -106,7 +106,7 @@ def test_cloudcompare_guesses_pts_columns_as_rgb_then_scalar(case, outputs, tmp_
 def test_cloudcompare_shows_the_labelled_mesh(mesh_case, tmp_path):
     folder, data, result, _ = mesh_case
     names, table = _cloudcompare_fields(folder / "parts.ply", tmp_path, mesh=True)
-    assert "label" in names and len(table) == len(data.vertices)
+    assert {"label", "level_1", "R", "G", "B"} <= set(names) and len(table) == len(data.vertices)
     assert set(np.unique(table[:, names.index("label")])) == set(np.unique(result.labels))
 
 
@@ -140,6 +140,7 @@ def test_meshlab_shows_the_parts_of_a_mesh(mesh_case, ext):
     assert len(pairs) == len(np.unique(per_face))
     if ext == ".ply":
         np.testing.assert_array_equal(m.face_scalar_array(), per_face)
+        assert set(np.unique(m.vertex_scalar_array())) == set(np.unique(per_face))
 
 
 # --- ParaView / PyVista (VTK's readers) ------------------------------------------------------------
@@ -178,6 +179,7 @@ def test_open3d_tensor_reader_sees_ply_labels(case, outputs):
     pc = o3d.t.io.read_point_cloud(str(outputs(".ply")))
     np.testing.assert_array_equal(pc.point["scalar_label"].numpy().ravel(), result.labels)
     np.testing.assert_array_equal(pc.point["quality"].numpy().ravel(), result.labels)
+    np.testing.assert_array_equal(pc.point["scalar_level_1"].numpy().ravel(), result.labels_at_depth(1))
 
 
 @pytest.mark.parametrize("ext", [".xyz", ".pts", ".ply", ".pcd"])
@@ -186,6 +188,8 @@ def test_open3d_reads_every_point(case, outputs, ext):
     data, result, colors = case
     pc = o3d.io.read_point_cloud(str(outputs(ext)))
     np.testing.assert_allclose(np.asarray(pc.points), data.points, atol=1e-5)
+    if ext in (".ply", ".pcd"):
+        np.testing.assert_allclose(np.asarray(pc.normals), data.normals, atol=1e-5)
     if ext != ".xyz":
         np.testing.assert_allclose(np.asarray(pc.colors) * 255, colors, atol=0.6)
     if ext == ".pts":
@@ -201,6 +205,8 @@ def test_open3d_reads_npz_with_its_keys(case, tmp_path):
     pc = o3d.t.io.read_point_cloud(str(p))
     np.testing.assert_allclose(pc.point["positions"].numpy(), data.points)
     np.testing.assert_array_equal(pc.point["label"].numpy().ravel(), result.labels)
+    np.testing.assert_array_equal(pc.point["level_1"].numpy().ravel(), result.labels_at_depth(1))
+    np.testing.assert_allclose(pc.point["normals"].numpy(), data.normals)
     np.testing.assert_allclose(pc.point["colors"].numpy() * 255, colors, atol=1e-3)
     np.testing.assert_array_equal(read_points(p).attributes["label"], result.labels)  # we read it too
 

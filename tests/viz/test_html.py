@@ -70,7 +70,8 @@ def test_dropdown_switches_levels_with_the_right_parts(table):
         for label in np.unique(tree.labels_at_depth(d)):
             at = np.flatnonzero(tree.labels_at_depth(d) == label)[0]
             r, g, b = tree.colors()[node[at]]
-            assert f'<span style="color:rgb({r},{g},{b})">\u25a0</span> {label}: {tree.size[node[at]]:,}' in legend
+            square = f'<span style="color:rgb({r},{g},{b})">\u25a0</span>'
+            assert f"{square} {label}: {tree.size[node[at]]:,}" in legend
     assert fig.layout.annotations[-1].text == menu.buttons[-1].args[1]["annotations"][-1]["text"]
     trace = fig.data[0]
     assert len(trace.x) == len(points)

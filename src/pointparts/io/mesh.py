@@ -251,7 +251,8 @@ def write_parts_off(file: str | os.PathLike | IO[bytes], vertices: np.ndarray, f
     buf = io.StringIO()
     buf.write(f"OFF\n{len(vertices)} {len(faces)} 0\n")
     np.savetxt(buf, np.asarray(vertices, dtype=np.float64), fmt="%.17g")
-    rows = np.column_stack([np.full(len(faces), 3), np.asarray(faces), np.asarray(face_colors, dtype=np.int64)])
+    rows = np.column_stack([np.full(len(faces), 3), np.asarray(faces),
+                            np.asarray(face_colors, dtype=np.int64)])
     np.savetxt(buf, rows, fmt="%d")
     _write_bytes(file, buf.getvalue().encode())
 

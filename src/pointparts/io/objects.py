@@ -70,8 +70,8 @@ def _open3d(obj: Any, name: str) -> PointCloudData:
         return PointCloudData(points=points.astype(np.float64), normals=_float(normals), colors=colors,
                               attributes=attributes, faces=faces, source=name)
     if kind == "PointCloud":
-        return PointCloudData(points=np.asarray(obj.points, dtype=np.float64),
-                              normals=np.asarray(obj.normals, dtype=np.float64) if obj.has_normals() else None,
+        normals = np.asarray(obj.normals, dtype=np.float64) if obj.has_normals() else None
+        return PointCloudData(points=np.asarray(obj.points, dtype=np.float64), normals=normals,
                               colors=_colors_u8(np.asarray(obj.colors)) if obj.has_colors() else None,
                               source=name)
     if kind == "TriangleMesh":
@@ -94,7 +94,8 @@ def _trimesh(obj: Any, name: str) -> PointCloudData:
         colors = obj.colors if len(getattr(obj, "colors", ())) else None
         return PointCloudData(points=np.asarray(obj.vertices, dtype=np.float64), colors=_colors_u8(colors),
                               source=name)
-    msg = f"{name}: cannot decompose a trimesh {kind}; pass a Trimesh or a PointCloud (a Scene: .dump(concatenate=True))"
+    msg = (f"{name}: cannot decompose a trimesh {kind}; pass a Trimesh or a PointCloud "
+           "(a Scene: .dump(concatenate=True))")
     raise InvalidInputError(msg)
 
 

@@ -16,8 +16,8 @@ from ..result import Decomposition, PartTree, tree_from_levels
 from ._atomic import atomic_output
 from ._data import PointCloudData
 
-__all__ = ["MESH_OUTPUTS", "face_labels", "load_result", "ply_result_names", "result_data", "write_face_labels",
-           "write_labels", "write_result_mesh", "write_result_points", "write_tree"]
+__all__ = ["MESH_OUTPUTS", "face_labels", "load_result", "ply_result_names", "result_data",
+           "write_face_labels", "write_labels", "write_result_mesh", "write_result_points", "write_tree"]
 
 
 def load_result(
@@ -379,7 +379,8 @@ def write_result_mesh(path: str | os.PathLike, data: PointCloudData, result: Dec
         attributes={k: np.asarray(v)[nearest] for k, v in ours.items()}))
     with atomic_output(path, overwrite=overwrite) as fh:
         write_ply(fh, vertex_data, face_colors=face_colors,
-                  face_attributes={"label": per_face.astype(np.int32), "quality": per_face.astype(np.float32)})
+                  face_attributes={"label": per_face.astype(np.int32),
+                                   "quality": per_face.astype(np.float32)})
 
 
 def face_labels(data: PointCloudData, labels: Any) -> np.ndarray:

@@ -199,9 +199,9 @@ def _legend(tree: PartTree, depth: int) -> dict:
              for text, (r, g, b) in entries[:_LEGEND_ROWS]]
     if len(entries) > _LEGEND_ROWS:
         lines.append(f"... {len(entries) - _LEGEND_ROWS} more")
-    return dict(text="<b>part: points</b><br>" + "<br>".join(lines), xref="paper", yref="paper", x=1.0, y=0.98,
-                xanchor="right", yanchor="top", align="left", showarrow=False, font=dict(size=13),
-                bgcolor="rgba(255,255,255,0.8)", name="legend")
+    return dict(text="<b>part: points</b><br>" + "<br>".join(lines), xref="paper", yref="paper",
+                x=1.0, y=0.98, xanchor="right", yanchor="top", align="left", showarrow=False,
+                font=dict(size=13), bgcolor="rgba(255,255,255,0.8)", name="legend")
 
 
 def write_html(
