@@ -288,3 +288,18 @@ def test_our_viewers_read_our_files_back(case, outputs, mesh_case):
     folder, data, _, _ = mesh_case
     points, tree = load_result(folder / "parts.ply")
     assert len(points) == len(data.vertices) and tree.n_points == len(data.vertices)
+
+
+def test_mesh_read_by_its_vertices_keeps_their_normals(tmp_path):
+    trimesh = pytest.importorskip("trimesh")
+    trimesh.creation.capsule(height=3.0, radius=0.6, count=[16, 16]).export(tmp_path / "c.off")
+    data = read_points(tmp_path / "c.off", vertices=True)
+    result = decompose(data.points, data.normals, method="fuzzy", n_parts=2)
+    write_result_points(tmp_path / "parts.ply", data, result)
+    import plyfile
+
+    ply = plyfile.PlyData.read(str(tmp_path / "parts.ply"))
+    vertex = ply["vertex"]
+    np.testing.assert_allclose(np.column_stack([vertex["nx"], vertex["ny"], vertex["nz"]]), data.normals)
+    np.testing.assert_array_equal(vertex["scalar_label"], result.labels)
+    np.testing.assert_array_equal(np.vstack(ply["face"]["vertex_indices"]), data.faces)

@@ -373,10 +373,11 @@ def write_result_mesh(path: str | os.PathLike, data: PointCloudData, result: Dec
         with atomic_output(path, overwrite=overwrite) as fh:
             mesh_io.write_parts_off(fh, vertices, data.faces, face_colors)
         return
-    ours = {k: v for k, v in points.attributes.items() if k == "label" or k.startswith("level_")}
+    # The vertices as points (--vertices) keep their normals and properties; samples have none.
     vertex_data = ply_result_names(PointCloudData(
-        points=vertices, colors=points.colors[nearest], faces=data.faces,
-        attributes={k: np.asarray(v)[nearest] for k, v in ours.items()}))
+        points=vertices, normals=points.normals if data.face_index is None else None,
+        colors=points.colors[nearest], faces=data.faces,
+        attributes={k: np.asarray(v)[nearest] for k, v in points.attributes.items()}))
     with atomic_output(path, overwrite=overwrite) as fh:
         write_ply(fh, vertex_data, face_colors=face_colors,
                   face_attributes={"label": per_face.astype(np.int32),
