@@ -22,12 +22,8 @@ import numpy as np
 from bench_stages import baseline_seconds  # the same folder: run as a script
 
 from pointparts import datasets
-from pointparts.convexity import (
-    convexity_decomposition,
-    farthest_point_samples,
-    occupancy_grid,
-    visibility_matrix,
-)
+from pointparts.convexity import convexity_decomposition
+from pointparts.convexity import farthest_point_samples, occupancy_grid, visibility_matrix
 
 
 def _clouds(data: Path | None, n_points: int):
