@@ -92,8 +92,11 @@ def decompose(
 
     Parameters
     ----------
-    points : (n, 3) array-like
-        Point positions (any float dtype); n >= 10.
+    points : (n, 3) array-like or object
+        Point positions (any float dtype); n >= 10. Or an Open3D, trimesh or PyVista point
+        cloud or mesh, or a torch tensor, whose normals are used when ``normals`` is None;
+        a mesh is sampled as :func:`pointparts.io.read_points` samples it (the labels are
+        those of its samples).
     normals : (n, 3) array-like, optional
         Outward normals; estimated from the points (PCA, oriented by a spanning tree) when omitted.
     colors : (n, 3) array-like, optional
@@ -159,6 +162,13 @@ def decompose(
     >>> result.n_parts, result.labels.shape, result.params["method"]
     (3, (2000,), 'convexity')
     """
+    from .io import read_points  # here, not at the top: `import pointparts` stays light
+    from .io.objects import is_foreign_object
+
+    if is_foreign_object(points):  # Open3D, trimesh, PyVista, torch: read like a file
+        data = read_points(points, random_state=random_state)
+        points, normals = data.points, data.normals if normals is None else normals
+        colors = data.colors if colors is None else colors
     points = check_points(points, min_points=MIN_POINTS)
     normals_given = normals is not None
     if normals_given:

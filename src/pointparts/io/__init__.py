@@ -19,20 +19,24 @@ import numpy as np
 from .._validation import check_int
 from ..errors import FileFormatError, InvalidInputError
 from ..sampling import face_normals, sample_surface
-from . import las, mesh, npy, pcd, ply, text
+from . import las, mesh, npy, pcd, ply, text, vtk
 from ._atomic import atomic_output, check_output_path
 from ._data import PointCloudData
+from .objects import from_object
 from .results import (
+    MESH_OUTPUTS,
     face_labels,
     load_result,
     result_data,
     write_face_labels,
     write_labels,
+    write_result_mesh,
     write_result_points,
     write_tree,
 )
 
 __all__ = [
+    "MESH_OUTPUTS",
     "MIN_POINTS",
     "PointCloudData",
     "available_formats",
@@ -44,6 +48,7 @@ __all__ = [
     "write_face_labels",
     "write_labels",
     "write_points",
+    "write_result_mesh",
     "write_result_points",
     "write_tree",
 ]
@@ -53,12 +58,14 @@ log = logging.getLogger(__name__)
 MIN_POINTS = 10
 """Fewest points the decomposition can work with; :func:`read_points` refuses fewer."""
 
-_MODULES = (ply, text, mesh, pcd, las, npy)
+_MODULES = (ply, text, mesh, pcd, las, npy, vtk)
 _READERS: dict[str, Any] = {}
 _WRITERS: dict[str, Any] = {}
+_WRITE_OPTIONS: dict[str, dict[str, Any]] = {}  # keywords a writer needs for an extension
 for _mod in _MODULES:
     _READERS.update(_mod._readers)
     _WRITERS.update(_mod._writers)
+    _WRITE_OPTIONS.update(getattr(_mod, "_write_options", {}))
 
 _MESH_EXTENSIONS = {".off", ".obj", ".stl"}
 _DESCRIPTIONS = {
@@ -75,6 +82,8 @@ _DESCRIPTIONS = {
     ".laz": ("LAZ (compressed LAS) LiDAR points", "las"),
     ".npy": ("NumPy array (n, 3)/(n, 6) or structured array with named fields", None),
     ".npz": ("NumPy archive: points, normals, colors, faces and per-point arrays", None),
+    ".vtp": ("VTK XML polygonal data (ParaView, PyVista): every property a point-data array", "vtk"),
+    ".vtk": ("legacy VTK polygonal data (ParaView, CloudCompare)", "vtk"),
 }
 
 
@@ -101,6 +110,8 @@ def available_formats() -> dict[str, dict[str, Any]]:
         installed = True
         if extra == "las":
             installed = las.laspy_available()
+        elif extra == "vtk":
+            installed = vtk.vtk_available()
         out[ext] = {"description": desc, "read": ext in _READERS, "write": ext in _WRITERS,
                     "extra": extra, "installed": installed}
     return out
@@ -174,14 +185,16 @@ def _mesh_to_points(name: str, data: PointCloudData, *, sample: int, vertices: b
                           vertices=verts, source=name)
 
 
-def read_points(path: str | os.PathLike, *, sample: int = 50000, vertices: bool = False,
+def read_points(path: Any, *, sample: int = 50000, vertices: bool = False,
                 random_state: int | np.random.Generator | None = 0) -> PointCloudData:
-    """Read a point cloud or mesh file, chosen by its extension.
+    """Read a point cloud or mesh file, chosen by its extension, or another library's object.
 
     Parameters
     ----------
-    path : str or PathLike
-        Input file; see :func:`available_formats` for the extensions.
+    path : str, PathLike or object
+        Input file; see :func:`available_formats` for the extensions. Or an Open3D,
+        trimesh or PyVista point cloud or mesh, or a torch tensor (see
+        :func:`pointparts.io.objects.from_object`); a mesh object is sampled like a file.
     sample : int, default=50000
         Points sampled (area-weighted) on the surface of a mesh input.
     vertices : bool, default=False
@@ -216,6 +229,13 @@ def read_points(path: str | os.PathLike, *, sample: int = 50000, vertices: bool 
     (12, 3)
     """
     sample = check_int(sample, name="sample", minimum=MIN_POINTS)
+    if not isinstance(path, (str, os.PathLike)):
+        data = from_object(path)
+        if data.faces is not None:
+            data = _mesh_to_points(data.source, data, sample=sample, vertices=vertices,
+                                   random_state=random_state)
+        _check_read(data.source, data)
+        return data
     path = Path(path)
     name = os.fspath(path)
     if not path.exists():
@@ -243,7 +263,8 @@ def read_points(path: str | os.PathLike, *, sample: int = 50000, vertices: bool 
     return data
 
 
-def write_points(path: str | os.PathLike, data: PointCloudData, *, overwrite: bool = False) -> None:
+def write_points(path: str | os.PathLike, data: PointCloudData, *, overwrite: bool = False,
+                 **options: Any) -> None:
     """Write a point cloud in the format named by the extension of ``path``.
 
     The file is written to a temporary sibling and renamed into place, so a failure leaves
@@ -257,6 +278,10 @@ def write_points(path: str | os.PathLike, data: PointCloudData, *, overwrite: bo
         Points and every property to write.
     overwrite : bool, default=False
         Replace an existing file.
+    **options
+        Keywords of the format's writer (``classification="label"`` for LAS,
+        ``keys="open3d"`` for NPZ, ...); the extension sets the rest (``.laz``: compressed,
+        ``.csv``: commas and a row of names).
 
     Raises
     ------
@@ -275,8 +300,9 @@ def write_points(path: str | os.PathLike, data: PointCloudData, *, overwrite: bo
     """
     path = Path(path)
     writer = writer_for(path)
+    options = {**_WRITE_OPTIONS.get(_extension(path), {}), **options}
     with atomic_output(path, overwrite=overwrite) as fh:
-        writer(fh, data)
+        writer(fh, data, **options)
 
 
 def writer_for(path: str | os.PathLike) -> Any:

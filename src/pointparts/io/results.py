@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import dataclasses
 import json
 import os
 from pathlib import Path
@@ -15,8 +16,8 @@ from ..result import Decomposition, PartTree, tree_from_levels
 from ._atomic import atomic_output
 from ._data import PointCloudData
 
-__all__ = ["face_labels", "load_result", "result_data", "write_face_labels", "write_labels",
-           "write_result_points", "write_tree"]
+__all__ = ["MESH_OUTPUTS", "face_labels", "load_result", "ply_result_names", "result_data",
+           "write_face_labels", "write_labels", "write_result_mesh", "write_result_points", "write_tree"]
 
 
 def load_result(
@@ -61,7 +62,9 @@ def load_result(
     """
     from . import read_points
 
-    data = read_points(path)
+    # A labelled mesh (write_result_mesh) carries the levels on its vertices; a tree
+    # describes the points that decompose read, the samples of a mesh.
+    data = read_points(path, vertices=tree is None)
     name = os.fspath(path)
     if tree is not None:
         tree_name = os.fspath(tree)
@@ -81,7 +84,7 @@ def load_result(
                    f"but {name} has {data.n_points}")
             raise InvalidInputError(msg)
         return data.points, part_tree
-    attrs = data.attributes
+    attrs = _unprefixed(data.attributes)
     depths = sorted(int(k[6:]) for k in attrs if k.startswith("level_") and k[6:].isdigit())
     if depths:
         if depths != list(range(depths[0], depths[0] + len(depths))) or depths[0] > 1:
@@ -99,6 +102,54 @@ def load_result(
     except InvalidInputError as exc:
         msg = f"{name}: {exc}"
         raise InvalidInputError(msg) from None
+
+
+_PLY_PREFIX = "scalar_"
+"""CloudCompare loads a PLY vertex property as a scalar field when its name starts so."""
+
+
+def _unprefixed(attributes: dict[str, np.ndarray]) -> dict[str, np.ndarray]:
+    """``scalar_label``/``scalar_level_<d>`` of our PLY files under their plain names."""
+    out = dict(attributes)
+    for key, values in attributes.items():
+        plain = key[len(_PLY_PREFIX):]
+        if key.startswith(_PLY_PREFIX) and (plain == "label" or plain.startswith("level_")):
+            out.setdefault(plain, values)
+    return out
+
+
+def ply_result_names(data: PointCloudData) -> PointCloudData:
+    """The result properties under the names that CloudCompare and MeshLab show.
+
+    ``label`` and ``level_<d>`` become ``scalar_label`` and ``scalar_level_<d>``
+    (CloudCompare loads a property as a scalar field only under a ``scalar_`` name), and a
+    float ``quality`` holds the label too (the one vertex scalar MeshLab loads). The part
+    colours are the vertex colours, which every viewer shows.
+
+    Parameters
+    ----------
+    data : PointCloudData
+        As made by :func:`result_data`.
+
+    Returns
+    -------
+    PointCloudData
+        A shallow copy with renamed attributes.
+
+    Examples
+    --------
+    >>> d = PointCloudData(np.zeros((2, 3)), attributes={"label": np.array([0, 1]),
+    ...                                                  "level_0": np.array([0, 0])})
+    >>> sorted(ply_result_names(d).attributes)
+    ['quality', 'scalar_label', 'scalar_level_0']
+    """
+    attributes: dict[str, np.ndarray] = {}
+    for key, values in data.attributes.items():
+        ours = key == "label" or (key.startswith("level_") and key[6:].isdigit())
+        attributes[_PLY_PREFIX + key if ours else key] = values
+    if "label" in data.attributes and "quality" not in attributes:
+        attributes["quality"] = np.asarray(data.attributes["label"], dtype=np.float32)
+    return dataclasses.replace(data, attributes=attributes)
 
 
 def _labels_bytes(path: Path, labels: np.ndarray) -> bytes:
@@ -214,24 +265,28 @@ def result_data(data: PointCloudData, result: Decomposition) -> PointCloudData:
     normals = data.normals if data.normals is not None else np.asarray(result.normals, dtype=np.float64)
     return PointCloudData(points=data.points, normals=normals, colors=colors, attributes=attributes,
                           faces=data.faces, face_index=data.face_index, vertices=data.vertices,
-                          source=data.source)
+                          source=data.source, las_header=data.las_header)
 
 
 def write_result_points(path: str | os.PathLike, data: PointCloudData, result: Decomposition, *,
-                        overwrite: bool = False) -> None:
+                        overwrite: bool = False, **options: Any) -> None:
     """Write every input point and property with the decomposition's labels and colours.
 
     Parameters
     ----------
     path : str or PathLike
-        Output file, format by extension (PLY shows ``label`` and ``level_<d>`` as scalar
-        fields in CloudCompare and MeshLab).
+        Output file, format by extension; a PLY file names the labels as
+        :func:`ply_result_names` says, so that CloudCompare and MeshLab show them
+        (docs/FORMATS.md lists what each tool shows of each format). For a mesh input,
+        ``.ply``, ``.obj`` and ``.off`` get the labelled mesh (:func:`write_result_mesh`).
     data : PointCloudData
         The input as read.
     result : Decomposition
         Its decomposition; see :func:`result_data` for the fields added.
     overwrite : bool, default=False
         Replace an existing file.
+    **options
+        Keywords of the format's writer (see :func:`pointparts.io.write_points`).
 
     Raises
     ------
@@ -242,7 +297,91 @@ def write_result_points(path: str | os.PathLike, data: PointCloudData, result: D
     """
     from . import write_points
 
-    write_points(path, result_data(data, result), overwrite=overwrite)
+    if data.faces is not None and Path(path).suffix.lower() in MESH_OUTPUTS:
+        write_result_mesh(path, data, result, overwrite=overwrite)
+        return
+    out = result_data(data, result)
+    if Path(path).suffix.lower() == ".ply":
+        out = ply_result_names(out)
+    write_points(path, out, overwrite=overwrite, **options)
+
+
+MESH_OUTPUTS = (".ply", ".obj", ".off")
+"""Extensions that :func:`write_result_points` writes as a labelled mesh for a mesh input."""
+
+
+def write_result_mesh(path: str | os.PathLike, data: PointCloudData, result: Decomposition, *,
+                      overwrite: bool = False) -> None:
+    """Write the input mesh with a label and a colour on every face.
+
+    The faces take their labels as :func:`face_labels` says; the vertices take the labels
+    of their nearest points at every level (for a sampled mesh; the vertices themselves
+    when they were the points).
+
+    - ``.ply``: vertices with ``scalar_label``, ``scalar_level_<d>``, ``quality`` and the part
+      colours; faces with ``red green blue``, ``label`` and a float ``quality``.
+    - ``.obj``: one group ``g part_<k>`` per part, its faces, and a material ``part_<k>`` of
+      the part's colour in ``<name>.mtl`` beside it.
+    - ``.off``: an RGB colour on every face.
+
+    Parameters
+    ----------
+    path : str or PathLike
+        ``.ply``, ``.obj`` or ``.off``.
+    data : PointCloudData
+        A mesh read by :func:`pointparts.io.read_points` (``faces`` set).
+    result : Decomposition
+        Its decomposition.
+    overwrite : bool, default=False
+        Replace existing files.
+
+    Raises
+    ------
+    InvalidInputError
+        If ``data`` is not a mesh, the result does not match it, or a file exists.
+    FileFormatError
+        If the extension is not a mesh format.
+    """
+    from scipy.spatial import cKDTree
+
+    from . import mesh as mesh_io
+    from .ply import write_ply
+
+    path = Path(path)
+    ext = path.suffix.lower()
+    if ext not in MESH_OUTPUTS:
+        msg = f"{path}: a labelled mesh is written as {', '.join(MESH_OUTPUTS)}, not {ext!r}"
+        raise FileFormatError(msg)
+    per_face = face_labels(data, result.labels)
+    points = result_data(data, result)
+    label_colors = np.zeros((int(result.labels.max()) + 1, 3), dtype=np.uint8)
+    label_colors[result.labels] = points.colors
+    face_colors = label_colors[per_face]
+    if data.face_index is None:
+        vertices, nearest = data.points, np.arange(data.n_points)
+    else:
+        vertices = np.asarray(data.vertices)
+        nearest = cKDTree(data.points).query(vertices)[1]
+    if ext == ".obj":
+        mtl = path.with_suffix(".mtl")
+        with atomic_output(mtl, overwrite=overwrite) as fh:
+            fh.write(mesh_io.parts_mtl({int(k): label_colors[k] for k in np.unique(per_face)}))
+        with atomic_output(path, overwrite=overwrite) as fh:
+            mesh_io.write_parts_obj(fh, vertices, data.faces, per_face, mtl_name=mtl.name)
+        return
+    if ext == ".off":
+        with atomic_output(path, overwrite=overwrite) as fh:
+            mesh_io.write_parts_off(fh, vertices, data.faces, face_colors)
+        return
+    # The vertices as points (--vertices) keep their normals and properties; samples have none.
+    vertex_data = ply_result_names(PointCloudData(
+        points=vertices, normals=points.normals if data.face_index is None else None,
+        colors=points.colors[nearest], faces=data.faces,
+        attributes={k: np.asarray(v)[nearest] for k, v in points.attributes.items()}))
+    with atomic_output(path, overwrite=overwrite) as fh:
+        write_ply(fh, vertex_data, face_colors=face_colors,
+                  face_attributes={"label": per_face.astype(np.int32),
+                                   "quality": per_face.astype(np.float32)})
 
 
 def face_labels(data: PointCloudData, labels: Any) -> np.ndarray:
