@@ -88,8 +88,9 @@ def check_option(value: Any, allowed: Iterable[Any], *, name: str) -> Any:
     return value
 
 
-def check_int(value: Any, *, name: str, minimum: int | None = None, allow_none: bool = False) -> int | None:
-    """Return ``value`` as an int no smaller than ``minimum``, or raise."""
+def check_int(value: Any, *, name: str, minimum: int | None = None, allow_none: bool = False,
+              maximum: int | None = None) -> int | None:
+    """Return ``value`` as an int in [``minimum``, ``maximum``], or raise."""
     if value is None and allow_none:
         return None
     if isinstance(value, bool) or not isinstance(value, (int, np.integer)):
@@ -97,6 +98,9 @@ def check_int(value: Any, *, name: str, minimum: int | None = None, allow_none: 
         raise InvalidInputError(msg)
     if minimum is not None and value < minimum:
         msg = f"{name} must be at least {minimum}, got {value}"
+        raise InvalidInputError(msg)
+    if maximum is not None and value > maximum:
+        msg = f"{name} must be at most {maximum}, got {value}"
         raise InvalidInputError(msg)
     return int(value)
 

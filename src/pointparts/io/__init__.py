@@ -11,6 +11,7 @@ from __future__ import annotations
 
 import logging
 import os
+import stat
 from pathlib import Path
 from typing import Any
 
@@ -52,6 +53,9 @@ log = logging.getLogger(__name__)
 
 MIN_POINTS = 10
 """Fewest points the decomposition can work with; :func:`read_points` refuses fewer."""
+
+MAX_SAMPLE = 100_000_000
+"""Most points :func:`read_points` samples on a mesh (5.6 GB of samples and normals)."""
 
 _MODULES = (ply, text, mesh, pcd, las, npy)
 _READERS: dict[str, Any] = {}
@@ -121,6 +125,45 @@ def _vertex_normals(vertices: np.ndarray, faces: np.ndarray) -> np.ndarray:
     return np.divide(out, length[:, None], out=np.zeros_like(out), where=length[:, None] > 0)
 
 
+def _check_regular_file(name: str, path: Path) -> None:
+    """Refuse a path that is missing, a dangling or looping link, a directory, a FIFO or a device."""
+    try:
+        mode = path.stat().st_mode
+    except FileNotFoundError:
+        what = "is a broken symbolic link" if path.is_symlink() else "no such file"
+        msg = f"{name}: {what}"
+        raise InvalidInputError(msg) from None
+    except OSError as exc:  # ELOOP (a symbolic link loop), EACCES on a folder, ENAMETOOLONG, ...
+        msg = f"{name}: {exc.strerror or exc}"
+        raise InvalidInputError(msg) from None
+    if stat.S_ISDIR(mode):
+        msg = f"{name}: is a directory, expected a point cloud or mesh file"
+        raise InvalidInputError(msg)
+    if not stat.S_ISREG(mode):
+        kind = ("a FIFO (named pipe)" if stat.S_ISFIFO(mode) else "a socket" if stat.S_ISSOCK(mode)
+                else "a device")
+        msg = f"{name}: is {kind}, not a regular file; save the data to a file first"
+        raise InvalidInputError(msg)
+
+
+_COMPRESSED = ((b"\x1f\x8b", "gzip", "gunzip"), (b"BZh", "bzip2", "bunzip2"), (b"\xfd7zXZ\x00", "xz", "unxz"),
+               (b"\x28\xb5\x2f\xfd", "zstd", "unzstd"), (b"PK\x03\x04", "zip", "unzip"))
+
+
+def _check_not_compressed(name: str, path: Path, ext: str) -> None:
+    """Refuse a file compressed as a whole (but not the zip that an .npz is)."""
+    try:
+        with open(path, "rb") as fh:
+            magic = fh.read(6)
+    except OSError as exc:
+        msg = f"{name}: cannot read: {exc.strerror or exc}"
+        raise InvalidInputError(msg) from None
+    for prefix, kind, tool in _COMPRESSED:
+        if magic.startswith(prefix) and not (kind == "zip" and ext == ".npz"):
+            msg = f"{name}: is a {kind}-compressed file, not {ext} data; decompress it first ({tool})"
+            raise FileFormatError(msg)
+
+
 def _check_read(name: str, data: PointCloudData) -> None:
     """Validate what a reader returned; raise with the file name."""
     n = data.n_points
@@ -156,6 +199,11 @@ def _mesh_to_points(name: str, data: PointCloudData, *, sample: int, vertices: b
         msg = f"{name}: mesh has no faces (a point cloud belongs in .ply, .xyz, .pcd or .npy)"
         raise FileFormatError(msg)
     verts = data.points
+    bad = ~np.isfinite(verts).all(axis=1)
+    if bad.any():
+        msg = (f"{name}: {int(bad.sum())} mesh vertices have a NaN or infinite coordinate "
+               f"(first: vertex {int(np.flatnonzero(bad)[0])})")
+        raise FileFormatError(msg)
     if vertices:
         normals = _vertex_normals(verts, faces)
         lonely = ~normals.any(axis=1)
@@ -215,15 +263,10 @@ def read_points(path: str | os.PathLike, *, sample: int = 50000, vertices: bool 
     >>> read_points(p).points.shape
     (12, 3)
     """
-    sample = check_int(sample, name="sample", minimum=MIN_POINTS)
+    sample = check_int(sample, name="sample", minimum=MIN_POINTS, maximum=MAX_SAMPLE)
     path = Path(path)
     name = os.fspath(path)
-    if not path.exists():
-        msg = f"{name}: no such file"
-        raise InvalidInputError(msg)
-    if path.is_dir():
-        msg = f"{name}: is a directory, expected a point cloud or mesh file"
-        raise InvalidInputError(msg)
+    _check_regular_file(name, path)
     ext = _extension(path)
     reader = _READERS.get(ext)
     if reader is None:
@@ -234,7 +277,15 @@ def read_points(path: str | os.PathLike, *, sample: int = 50000, vertices: bool 
     if path.stat().st_size == 0:
         msg = f"{name}: file is empty"
         raise FileFormatError(msg)
-    data = reader(path)
+    _check_not_compressed(name, path, ext)
+    try:
+        data = reader(path)
+    except OSError as exc:
+        msg = f"{name}: cannot read: {exc.strerror or exc}"
+        raise InvalidInputError(msg) from None
+    except (MemoryError, RecursionError) as exc:
+        msg = f"{name}: too large or too deeply nested to read ({type(exc).__name__})"
+        raise FileFormatError(msg) from None
     data.source = name
     if ext in _MESH_EXTENSIONS or data.faces is not None:
         data = _mesh_to_points(name, data, sample=sample, vertices=vertices, random_state=random_state)

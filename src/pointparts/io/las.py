@@ -20,6 +20,7 @@ import numpy as np
 
 from ..errors import FileFormatError, MissingDependencyError
 from ._data import PointCloudData, source_name
+from ._guard import check_budget, check_declared
 from .ply import _read_bytes
 
 __all__ = ["laspy_available", "read_las", "write_las"]
@@ -83,6 +84,14 @@ def read_las(file: str | os.PathLike | IO[bytes]) -> PointCloudData:
         msg = f"{name}: file is empty"
         raise FileFormatError(msg)
     try:
+        with laspy.open(io.BytesIO(raw)) as reader:
+            header = reader.header
+        count, size = int(header.point_count), int(header.point_format.size)
+        what = f"the LAS header's {count} points of {size} bytes"
+        if not header.are_points_compressed:
+            check_declared(name, what, count * size, max(len(raw) - int(header.offset_to_point_data), 0))
+        else:
+            check_budget(name, what, count * size)
         las = laspy.read(io.BytesIO(raw))
     except laspy.errors.LaspyException as exc:
         if "LazBackend" in str(exc) or "lazrs" in str(exc):
@@ -90,8 +99,10 @@ def read_las(file: str | os.PathLike | IO[bytes]) -> PointCloudData:
             raise MissingDependencyError(msg) from None
         msg = f"{name}: not a valid LAS/LAZ file: {exc}"
         raise FileFormatError(msg) from None
-    except (ValueError, OSError, EOFError) as exc:
-        msg = f"{name}: not a valid LAS/LAZ file: {exc}"
+    except FileFormatError:
+        raise
+    except Exception as exc:  # laspy and lazrs raise many types (struct.error, RuntimeError, ...)
+        msg = f"{name}: not a valid LAS/LAZ file: {type(exc).__name__}: {exc}"
         raise FileFormatError(msg) from None
     points = np.column_stack([np.asarray(las.x, dtype=np.float64), np.asarray(las.y, dtype=np.float64),
                               np.asarray(las.z, dtype=np.float64)])

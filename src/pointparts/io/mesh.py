@@ -1,4 +1,4 @@
-"""Triangle meshes: OFF (read by hand, with line numbers in errors), OBJ and STL (trimesh).
+"""Triangle meshes: OFF and OBJ (read by hand, with line numbers in errors), STL (trimesh).
 
 A reader returns the mesh vertices as ``points`` and its triangles as ``faces``;
 :func:`pointparts.io.read_points` then samples the surface or keeps the vertices.
@@ -16,9 +16,8 @@ import numpy as np
 from ..errors import FileFormatError
 from ._data import PointCloudData, source_name
 from .ply import _read_bytes
-from .text import _decode
 
-__all__ = ["read_off", "read_trimesh", "write_off"]
+__all__ = ["read_obj", "read_off", "read_trimesh", "write_off"]
 
 
 def _strip(line: str) -> str:
@@ -58,7 +57,7 @@ def read_off(file: str | os.PathLike | IO[bytes]) -> PointCloudData:
     if raw[:4].upper() == b"OFF\x00" or b"\x00" in raw[:256]:
         msg = f"{name}: binary OFF is not supported (NUL byte near the start); save it as ASCII OFF"
         raise FileFormatError(msg)
-    lines = _decode(name, raw).splitlines()
+    lines = raw.decode("latin-1").splitlines()  # comments may be in any 8-bit encoding; numbers are ASCII
     it = ((no, _strip(s)) for no, s in enumerate(lines, start=1))
     it = ((no, s) for no, s in it if s)
     no, first = next(it, (1, ""))
@@ -163,6 +162,122 @@ def write_off(file: str | os.PathLike | IO[bytes], data: PointCloudData) -> None
         file.write(out)
 
 
+def _obj_index(name: str, no: int, token: bytes, n_before: int) -> int:
+    """0-based vertex index of an OBJ face corner ``v``, ``v/t``, ``v//n`` or ``v/t/n``."""
+    head = token.split(b"/", 1)[0]
+    try:
+        i = int(head)
+    except ValueError:
+        msg = f"{name}: line {no}: face corner {token.decode('latin-1')!r} is not a vertex index"
+        raise FileFormatError(msg) from None
+    if i == 0:
+        msg = f"{name}: line {no}: face refers to vertex 0, but OBJ vertices are numbered from 1 (or -1 back)"
+        raise FileFormatError(msg)
+    if i < 0:
+        if -i > n_before:
+            msg = (f"{name}: line {no}: face refers to vertex {i}, but only {n_before} vertices come "
+                   "before it")
+            raise FileFormatError(msg)
+        return n_before + i
+    return i - 1
+
+
+def read_obj(file: str | os.PathLike | IO[bytes]) -> PointCloudData:
+    """Read the vertices and faces of a Wavefront OBJ file (polygons become triangle fans).
+
+    Read by hand, because trimesh 5.2.5 reads negative (relative) face indices wrongly: ``f -3
+    -2 -1`` means the last three vertices defined so far (a cube written that way becomes one
+    square in trimesh). Texture and normal indices (``v/t/n``), groups, materials, lines
+    and points are ignored; names may be in any 8-bit encoding.
+
+    Parameters
+    ----------
+    file : str, PathLike or binary file
+        OBJ file.
+
+    Returns
+    -------
+    PointCloudData
+        Vertices as ``points`` and triangles as ``faces`` (None when the file has none).
+
+    Raises
+    ------
+    FileFormatError
+        On a vertex that is not three numbers, a face with fewer than 3 corners, or an
+        index of no vertex; the message gives the line.
+
+    Examples
+    --------
+    >>> d = read_obj(io.BytesIO(b"v 0 0 0\\nv 1 0 0\\nv 0 1 0\\nv 1 1 0\\nf 1 2 3\\nf -3 -1 -2\\n"))
+    >>> d.faces.tolist()
+    [[0, 1, 2], [1, 3, 2]]
+    """
+    name = source_name(file)
+    raw = _read_bytes(file)
+    if not raw.strip():
+        msg = f"{name}: file is empty"
+        raise FileFormatError(msg)
+    nul = raw.find(b"\x00")
+    if nul >= 0:
+        msg = f"{name}: not an OBJ file: binary data (NUL byte at byte offset {nul})"
+        raise FileFormatError(msg)
+    verts: list[list[float]] = []
+    tris: list[tuple[int, int, int]] = []
+    corners_line: list[int] = []
+    pending = b""
+    for no, line in enumerate(raw.split(b"\n"), start=1):
+        line = pending + line.split(b"#", 1)[0].strip()
+        if line.endswith(b"\\"):
+            pending = line[:-1] + b" "
+            continue
+        pending = b""
+        tok = line.split()
+        if not tok:
+            continue
+        if tok[0] == b"v":
+            try:
+                verts.append([float(t) for t in tok[1:4]])
+            except ValueError:
+                verts.append([])
+            if len(verts[-1]) != 3:
+                msg = f"{name}: line {no}: vertex {len(verts)} is not 3 numbers: {line[:60].decode('latin-1')!r}"
+                raise FileFormatError(msg)
+        elif tok[0] == b"f":
+            if len(tok) < 4:
+                msg = f"{name}: line {no}: a face needs at least 3 vertices, got {len(tok) - 1}"
+                raise FileFormatError(msg)
+            idx = [_obj_index(name, no, t, len(verts)) for t in tok[1:]]
+            tris.extend((idx[0], idx[k], idx[k + 1]) for k in range(1, len(idx) - 1))
+            corners_line.extend([no] * (len(idx) - 2))
+    points = np.array(verts, dtype=np.float64).reshape(-1, 3)
+    if not len(points):
+        msg = f"{name}: no vertices ('v' lines) in this OBJ file"
+        raise FileFormatError(msg)
+    faces = np.array(tris, dtype=np.int64).reshape(-1, 3)
+    bad = np.flatnonzero((faces >= len(points)).any(axis=1))
+    if bad.size:
+        f = int(bad[0])
+        msg = (f"{name}: line {corners_line[f]}: face refers to vertex {int(faces[f].max()) + 1}, but the "
+               f"file has {len(points)} vertices")
+        raise FileFormatError(msg)
+    return PointCloudData(points=points, faces=faces if len(faces) else None, source=name)
+
+
+def _check_stl_size(name: str, raw: bytes) -> None:
+    """Refuse a binary STL whose triangle count does not match its length (ASCII STL starts 'solid')."""
+    count = int.from_bytes(raw[80:84], "little") if len(raw) >= 84 else -1
+    if count >= 0 and len(raw) == 84 + 50 * count:
+        return
+    if raw.lstrip()[:5].lower() == b"solid":
+        return
+    if count < 0:
+        msg = f"{name}: not an STL file: {len(raw)} bytes, shorter than a binary STL header (84 bytes)"
+    else:
+        msg = (f"{name}: truncated or corrupt binary STL: the header declares {count} triangles "
+               f"({84 + 50 * count} bytes) but the file has {len(raw)} bytes")
+    raise FileFormatError(msg)
+
+
 def read_trimesh(file: str | os.PathLike | IO[bytes], *, file_type: str | None = None) -> PointCloudData:
     """Read an OBJ or STL mesh with trimesh (STL vertices are welded; nothing else is repaired).
 
@@ -198,6 +313,8 @@ def read_trimesh(file: str | os.PathLike | IO[bytes], *, file_type: str | None =
     if not raw.strip():
         msg = f"{name}: file is empty"
         raise FileFormatError(msg)
+    if file_type == "stl":
+        _check_stl_size(name, raw)
     try:
         loaded = trimesh.load(io.BytesIO(raw), file_type=file_type, process=False, maintain_order=True)
     except Exception as exc:  # trimesh raises many types for malformed input
@@ -221,5 +338,5 @@ def read_trimesh(file: str | os.PathLike | IO[bytes], *, file_type: str | None =
                           faces=faces if len(faces) else None, source=name)
 
 
-_readers = {".off": read_off, ".obj": read_trimesh, ".stl": read_trimesh}
+_readers = {".off": read_off, ".obj": read_obj, ".stl": read_trimesh}
 _writers = {".off": write_off}

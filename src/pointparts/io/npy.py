@@ -9,14 +9,17 @@ an attribute. Pickled objects are never loaded.
 from __future__ import annotations
 
 import io
+import math
 import os
 import zipfile
+import zlib
 from typing import IO
 
 import numpy as np
 
 from ..errors import FileFormatError
 from ._data import PointCloudData, source_name
+from ._guard import DEFLATE_MAX_RATIO, check_budget, check_declared
 from .ply import _read_bytes
 
 __all__ = ["read_npy", "read_npz", "write_npy", "write_npz"]
@@ -25,15 +28,57 @@ _NORMALS = ("nx", "ny", "nz")
 _COLORS = ("red", "green", "blue")
 
 
-def _load(name: str, raw: bytes, kind: str):
-    if not raw:
-        msg = f"{name}: file is empty"
-        raise FileFormatError(msg)
+def _header(name: str, fp: IO[bytes], what: str) -> tuple[tuple[int, ...], np.dtype, bool]:
+    """Shape, dtype and Fortran order from an NPY header at the position of ``fp``."""
+    fmt = np.lib.format
     try:
-        return np.load(io.BytesIO(raw), allow_pickle=False)
-    except (ValueError, OSError, EOFError, zipfile.BadZipFile) as exc:
-        msg = f"{name}: not a valid {kind} file: {exc}"
+        version = fmt.read_magic(fp)
+        if version == (1, 0):
+            shape, fortran, dtype = fmt.read_array_header_1_0(fp)
+        elif version == (2, 0):
+            shape, fortran, dtype = fmt.read_array_header_2_0(fp)
+        else:
+            shape, fortran, dtype = fmt._read_array_header(fp, version)
+    except (ValueError, TypeError, OSError, EOFError, SyntaxError, zipfile.BadZipFile) as exc:
+        msg = f"{name}: not a valid {what}: {str(exc).splitlines()[0]}"
         raise FileFormatError(msg) from None
+    if dtype.hasobject:
+        msg = f"{name}: not a valid {what}: it holds Python objects (pickled data is never loaded)"
+        raise FileFormatError(msg)
+    return tuple(shape), dtype, fortran
+
+
+def _real(name: str, what: str, dtype: np.dtype, kinds: str = "iufb") -> None:
+    """Refuse a dtype whose kind is not in ``kinds`` (complex, strings, dates, ...)."""
+    if dtype.kind not in kinds:
+        plain = {"c": "complex numbers", "U": "text", "S": "bytes", "M": "dates", "m": "time spans"}
+        got = plain.get(dtype.kind, f"dtype {dtype}")
+        need = "integers" if kinds == "iu" else "real numbers"
+        msg = f"{name}: {what} holds {got} ({dtype}), expected {need}"
+        raise FileFormatError(msg)
+
+
+def _read_array(name: str, fp: IO[bytes], what: str, shape: tuple[int, ...], dtype: np.dtype,
+                fortran: bool) -> np.ndarray:
+    """The data after a header already read from ``fp``."""
+    count = math.prod(shape)
+    data = bytearray(count * dtype.itemsize)
+    got = 0
+    try:
+        while got < len(data):
+            step = fp.readinto(memoryview(data)[got:])
+            if not step:
+                break
+            got += step
+    except (OSError, EOFError, zipfile.BadZipFile, zlib.error) as exc:
+        msg = f"{name}: {what} is corrupt: {exc}"
+        raise FileFormatError(msg) from None
+    if got < len(data):
+        msg = (f"{name}: {what} is truncated: its header declares shape {shape} of {dtype} "
+               f"({len(data)} bytes), the data holds {got}")
+        raise FileFormatError(msg)
+    arr = np.frombuffer(data, dtype=dtype, count=count)
+    return arr.reshape(shape[::-1]).transpose() if fortran else arr.reshape(shape)
 
 
 def read_npy(file: str | os.PathLike | IO[bytes]) -> PointCloudData:
@@ -61,7 +106,18 @@ def read_npy(file: str | os.PathLike | IO[bytes]) -> PointCloudData:
     (4, 3)
     """
     name = source_name(file)
-    arr = _load(name, _read_bytes(file), "NPY")
+    raw = _read_bytes(file)
+    if not raw:
+        msg = f"{name}: file is empty"
+        raise FileFormatError(msg)
+    if raw[:4] == b"PK\x03\x04":
+        msg = f"{name}: is an NPZ archive (zip), not a single NPY array; name it .npz"
+        raise FileFormatError(msg)
+    fp = io.BytesIO(raw)
+    shape, dtype, fortran = _header(name, fp, "NPY file")
+    check_declared(name, f"the NPY header's shape {shape} of {dtype}", math.prod(shape) * dtype.itemsize,
+                   len(raw) - fp.tell())
+    arr = _read_array(name, fp, "the NPY data", shape, dtype, fortran)
     if arr.dtype.names:
         fields = list(arr.dtype.names)
         missing = [c for c in "xyz" if c not in fields]
@@ -69,6 +125,8 @@ def read_npy(file: str | os.PathLike | IO[bytes]) -> PointCloudData:
             msg = (f"{name}: structured array needs fields x, y, z and one dimension "
                    f"(fields: {', '.join(fields)})")
             raise FileFormatError(msg)
+        for c in fields:
+            _real(name, f"field {c!r}", arr.dtype[c])
         points = np.column_stack([arr[c].astype(np.float64) for c in "xyz"])
         used = {"x", "y", "z"}
         normals = colors = None
@@ -81,7 +139,8 @@ def read_npy(file: str | os.PathLike | IO[bytes]) -> PointCloudData:
         attributes = {c: np.ascontiguousarray(arr[c]) for c in fields if c not in used and arr[c].ndim == 1}
         return PointCloudData(points=points, normals=normals, colors=colors, attributes=attributes,
                               source=name)
-    if arr.ndim != 2 or arr.shape[1] < 3 or arr.dtype.kind not in "iuf":
+    _real(name, "the array", arr.dtype)
+    if arr.ndim != 2 or arr.shape[1] < 3:
         msg = f"{name}: expected an (n, 3) or (n, 6) numeric array, got shape {arr.shape} of {arr.dtype}"
         raise FileFormatError(msg)
     arr = arr.astype(np.float64)
@@ -116,46 +175,96 @@ def read_npz(file: str | os.PathLike | IO[bytes]) -> PointCloudData:
     [0, 1, 2]
     """
     name = source_name(file)
-    archive = _load(name, _read_bytes(file), "NPZ")
-    if not isinstance(archive, np.lib.npyio.NpzFile):
+    raw = _read_bytes(file)
+    if not raw:
+        msg = f"{name}: file is empty"
+        raise FileFormatError(msg)
+    if raw[:6] == b"\x93NUMPY":
         msg = f"{name}: expected an .npz archive, got a single array"
         raise FileFormatError(msg)
+    try:
+        archive = zipfile.ZipFile(io.BytesIO(raw))
+        members = [i for i in archive.infolist() if not i.is_dir()]
+    except (zipfile.BadZipFile, ValueError, OSError, EOFError) as exc:
+        msg = f"{name}: not a valid NPZ file: {exc}"
+        raise FileFormatError(msg) from None
     with archive:
-        try:
-            arrays = {k: archive[k] for k in archive.files}
-        except (ValueError, OSError, zipfile.BadZipFile) as exc:
-            msg = f"{name}: not a valid NPZ file: {exc}"
-            raise FileFormatError(msg) from None
-    if "points" not in arrays:
-        msg = f"{name}: NPZ archive has no 'points' array (found: {', '.join(arrays) or 'none'})"
-        raise FileFormatError(msg)
+        arrays = _npz_arrays(name, archive, members)
     points = arrays.pop("points")
-    if points.ndim != 2 or points.shape[1] != 3:
-        msg = f"{name}: 'points' must have shape (n, 3), got {points.shape}"
-        raise FileFormatError(msg)
     n = len(points)
     out = {}
-    for key, shape in (("normals", (n, 3)), ("colors", (n, 3))):
+    for key in ("normals", "colors"):
         if key in arrays:
             v = arrays.pop(key)
-            if v.shape != shape:
-                msg = f"{name}: {key!r} must have shape {shape}, got {v.shape}"
-                raise FileFormatError(msg)
             out[key] = v.astype(np.uint8) if key == "colors" else v.astype(np.float64)
     faces = arrays.pop("faces", None)
-    if faces is not None and (faces.ndim != 2 or faces.shape[1] != 3):
-        msg = f"{name}: 'faces' must have shape (f, 3), got {faces.shape}"
-        raise FileFormatError(msg)
-    attributes = {}
-    for key, v in arrays.items():
-        if v.shape != (n,):
-            msg = f"{name}: array {key!r} must have shape ({n},) like the points, got {v.shape}"
+    if faces is not None and faces.size:
+        bad = (faces < 0) | (faces >= n)
+        if bad.any():
+            f = int(np.flatnonzero(bad.any(axis=1))[0])
+            msg = (f"{name}: 'faces' row {f} refers to vertex {int(faces[f][bad[f]][0])}, but there are "
+                   f"{n} points (indices run from 0 to {n - 1})")
             raise FileFormatError(msg)
-        attributes[key] = v
+    attributes = dict(arrays)
     return PointCloudData(points=points.astype(np.float64), normals=out.get("normals"),
                           colors=out.get("colors"),
                           attributes=attributes, faces=None if faces is None else faces.astype(np.int64),
                           source=name)
+
+
+def _npz_arrays(name: str, archive: zipfile.ZipFile, members: list[zipfile.ZipInfo]) -> dict[str, np.ndarray]:
+    """Every member of an NPZ archive, each header checked against the points before any data is read."""
+    headers = {}
+    for info in members:
+        key = info.filename[:-4] if info.filename.endswith(".npy") else info.filename
+        what = f"NPZ member {info.filename!r}"
+        try:
+            with archive.open(info) as fp:
+                headers[key] = (info, *_header(name, fp, what))
+        except (zipfile.BadZipFile, NotImplementedError, RuntimeError) as exc:
+            msg = f"{name}: {what} cannot be read: {exc}"
+            raise FileFormatError(msg) from None
+    if "points" not in headers:
+        msg = f"{name}: NPZ archive has no 'points' array (found: {', '.join(headers) or 'none'})"
+        raise FileFormatError(msg)
+    shape = headers["points"][1]
+    if len(shape) != 2 or shape[1] != 3:
+        msg = f"{name}: 'points' must have shape (n, 3), got {shape}"
+        raise FileFormatError(msg)
+    n = shape[0]
+    total = 0
+    for key, (info, shape, dtype, _) in headers.items():
+        if key in ("points", "normals", "colors"):
+            want = (n, 3)
+        elif key == "faces":
+            want = (shape[0] if shape else -1, 3)
+        else:
+            want = (n,)
+        if shape != want:
+            rows = "f" if key == "faces" else n
+            like = "" if key in ("points", "faces") else " like the points"
+            dims = f"({rows}, 3)" if len(want) == 2 else f"({n},)"
+            label = f"{key!r}" if key in ("normals", "colors", "faces") else f"array {key!r}"
+            msg = f"{name}: {label} must have shape {dims}{like}, got {shape}"
+            raise FileFormatError(msg)
+        _real(name, f"{key!r}", dtype, "iu" if key == "faces" else "iufb")
+        nbytes = math.prod(shape) * dtype.itemsize
+        most = info.file_size if info.compress_type == zipfile.ZIP_STORED else (
+            min(info.file_size, info.compress_size * DEFLATE_MAX_RATIO))
+        check_declared(name, f"NPZ member {info.filename!r} of shape {shape}", nbytes, most)
+        total += nbytes
+    check_budget(name, "the NPZ arrays", total)
+    arrays = {}
+    for key, (info, shape, dtype, fortran) in headers.items():
+        what = f"NPZ member {info.filename!r}"
+        try:
+            with archive.open(info) as fp:
+                _header(name, fp, what)
+                arrays[key] = _read_array(name, fp, what, shape, dtype, fortran)
+        except (zipfile.BadZipFile, OSError, EOFError, zlib.error) as exc:
+            msg = f"{name}: {what} is corrupt: {exc}"
+            raise FileFormatError(msg) from None
+    return arrays
 
 
 def _save(file: str | os.PathLike | IO[bytes], fn, *args, **kwargs) -> None:

@@ -18,6 +18,7 @@ import numpy as np
 from ..errors import FileFormatError
 from . import _lzf
 from ._data import PointCloudData, source_name
+from ._guard import LZF_MAX_RATIO
 from .ply import _read_bytes
 
 __all__ = ["read_pcd", "write_pcd"]
@@ -110,6 +111,10 @@ def read_pcd(file: str | os.PathLike | IO[bytes]) -> PointCloudData:
     except ValueError as exc:
         msg = f"{name}: PCD header has a non-integer SIZE, COUNT, WIDTH, HEIGHT or POINTS: {exc}"
         raise FileFormatError(msg) from None
+    for key, value in (("POINTS", n), ("WIDTH", width if "WIDTH" in header else 0), ("HEIGHT", height)):
+        if value < 0:
+            msg = f"{name}: PCD header has a negative {key} {value}"
+            raise FileFormatError(msg)
     if width >= 0 and width * height != n:
         msg = (f"{name}: PCD header says POINTS {n} but WIDTH x HEIGHT is "
                f"{width} x {height} = {width * height}")
@@ -133,7 +138,8 @@ def _read_columns(name: str, raw: bytes, start: int, first_line: int, encoding: 
                   dtypes: list[tuple[str, np.dtype, int]], n: int) -> list[tuple[str, np.ndarray]]:
     """(field name, (n, count) array) per field."""
     point_size = sum(dt.itemsize * c for _, dt, c in dtypes)
-    if encoding == "ascii":
+    if encoding == "ascii":  # rows come from the data, so the count cannot make it allocate more
+        width = sum(c for _, _, c in dtypes)
         text = raw[start:].decode("ascii", errors="replace").split("\n")
         rows = [s for s in (t.strip() for t in text) if s and not s.startswith("#")]
         if len(rows) != n:
@@ -141,11 +147,15 @@ def _read_columns(name: str, raw: bytes, start: int, first_line: int, encoding: 
             msg = (f"{name}: PCD header says POINTS {n} but {more} {len(rows)} data lines follow "
                    f"(from line {first_line})")
             raise FileFormatError(msg)
-        width = sum(c for _, _, c in dtypes)
         try:
             table = np.loadtxt(rows, dtype=np.float64, ndmin=2, comments=None) if n else np.zeros((0, width))
         except ValueError as exc:
-            msg = f"{name}: malformed PCD ascii data: {exc}"
+            ragged = next((i for i, r in enumerate(rows) if len(r.split()) != width), None)
+            if ragged is not None:
+                msg = (f"{name}: PCD data row {ragged + 1} has {len(rows[ragged].split())} values, "
+                       f"the header declares {width}")
+            else:
+                msg = f"{name}: malformed PCD ascii data: {str(exc).splitlines()[0]}"
             raise FileFormatError(msg) from None
         if table.shape[1] != width:
             msg = f"{name}: PCD data lines have {table.shape[1]} values, the header declares {width}"
@@ -173,6 +183,10 @@ def _read_columns(name: str, raw: bytes, start: int, first_line: int, encoding: 
     if usize != n * point_size:
         msg = (f"{name}: PCD header says POINTS {n} ({n * point_size} bytes) but the compressed block "
                f"at byte {start} holds {usize} bytes")
+        raise FileFormatError(msg)
+    if usize > LZF_MAX_RATIO * csize + 64:
+        msg = (f"{name}: corrupt binary_compressed PCD: its {csize} compressed bytes cannot hold the "
+               f"{usize} bytes it declares (LZF expands at most {LZF_MAX_RATIO} times)")
         raise FileFormatError(msg)
     if len(raw) - start - 8 < csize:
         msg = (f"{name}: binary_compressed PCD block declares {csize} bytes from byte {start + 8} "

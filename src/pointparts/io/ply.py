@@ -16,6 +16,7 @@ import numpy as np
 
 from ..errors import FileFormatError
 from ._data import PointCloudData, source_name
+from ._guard import check_declared
 
 __all__ = ["read_ply", "write_ply"]
 
@@ -23,6 +24,10 @@ _NORMAL_NAMES = (("nx", "ny", "nz"), ("normal_x", "normal_y", "normal_z"))
 _COLOR_NAMES = (("red", "green", "blue"), ("r", "g", "b"), ("diffuse_red", "diffuse_green", "diffuse_blue"))
 _FACE_LISTS = ("vertex_indices", "vertex_index")
 _PLY_TYPES = {"i1", "u1", "i2", "u2", "i4", "u4", "f4", "f8"}
+_TYPE_SIZES = {"char": 1, "uchar": 1, "int8": 1, "uint8": 1, "short": 2, "ushort": 2, "int16": 2,
+               "uint16": 2, "int": 4, "uint": 4, "int32": 4, "uint32": 4, "float": 4, "float32": 4,
+               "double": 8, "float64": 8}
+_HEADER_LIMIT = 1 << 20
 
 
 def _read_bytes(file: str | os.PathLike | IO[bytes]) -> bytes:
@@ -64,6 +69,79 @@ def _element_error(name: str, raw: bytes, exc: Any) -> FileFormatError:
         where += f" (line {_line_of(raw, start) + row})"
     msg = f"{name}: malformed PLY {el_name} data at {where}: {what}"
     return FileFormatError(msg)
+
+
+def _short_data(name: str, raw: bytes, binary: bool, elements: list, index: int, rows_before: int,
+                row_bytes: int) -> FileFormatError:
+    """The message for data shorter than element ``index`` needs, with the rows it does hold."""
+    el_name, count, props = elements[index]
+    start = _header_end(raw)
+    if binary:
+        if all(kind == "scalar" for kind, _, _ in props):
+            row = (len(raw) - start - rows_before) // max(row_bytes, 1)
+            msg = (f"{name}: truncated binary PLY: the header declares {count} {el_name} rows "
+                   f"but the data ends at row {row} (file ends at byte {len(raw)}, data starts "
+                   f"at byte {start})")
+            return FileFormatError(msg)
+        msg = (f"{name}: truncated binary PLY: the header's {count} {el_name} rows need at least "
+               f"{count * row_bytes} bytes but {len(raw) - start - rows_before} remain (file ends at "
+               f"byte {len(raw)})")
+        return FileFormatError(msg)
+    lines = raw[start:].split(b"\n")
+    if lines and not lines[-1].strip():
+        lines.pop()
+    have = max(len(lines) - rows_before, 0)
+    msg = (f"{name}: the PLY header declares {count} {el_name} rows but the data holds only {have} "
+           f"(it ends after line {_line_of(raw, start) + rows_before + have - 1})")
+    return FileFormatError(msg)
+
+
+def _check_sizes(name: str, head: bytes, size: int, raw_bytes: Any) -> None:
+    """Refuse a header whose element counts need more bytes than the file has (the memory guard).
+
+    ``head`` is the start of the file (up to ``end_header``), ``size`` the file's length. A
+    binary row takes at least the bytes of its scalars and list counts, an ASCII row two
+    bytes per value (a digit and a separator). Headers plyfile cannot parse are left to it.
+    """
+    end = _header_end(head)
+    if end < 0:
+        return
+    fmt = ""
+    elements: list[list] = []  # [name, count, properties: list of (kind, name, size)]
+    for line in head[:end].decode("ascii", errors="replace").splitlines():
+        tok = line.split()
+        if len(tok) >= 2 and tok[0] == "format":
+            fmt = tok[1]
+        elif len(tok) == 3 and tok[0] == "element":
+            try:
+                count = int(tok[2])
+            except ValueError:
+                return
+            if count < 0:
+                msg = f"{name}: not a valid PLY file: element {tok[1]!r} has a negative count {count}"
+                raise FileFormatError(msg)
+            elements.append([tok[1], count, []])
+        elif tok[:2] == ["property", "list"] and len(tok) == 5 and elements:
+            elements[-1][2].append(("list", tok[4], _TYPE_SIZES.get(tok[2], 1)))
+        elif len(tok) == 3 and tok[0] == "property" and elements:
+            elements[-1][2].append(("scalar", tok[2], _TYPE_SIZES.get(tok[1], 1)))
+    for el_name, count, props in elements:
+        if el_name == "vertex":
+            lists = [p for kind, p, _ in props if kind == "list" and p in ("x", "y", "z")]
+            if lists:
+                msg = f"{name}: PLY vertex property {lists[0]!r} is a list, expected a number"
+                raise FileFormatError(msg)
+    binary = fmt.startswith("binary")
+    remaining = size - end + (0 if binary else 1)  # the last ASCII row may lack its newline
+    before = 0  # bytes (binary) or rows (ASCII) of the elements before
+    for index, (el_name, count, props) in enumerate(elements):
+        row = sum(s for _, _, s in props) if binary else 2 * len(props)
+        needed = count * max(row, 1)
+        if needed > remaining and size < 1 << 30:
+            raise _short_data(name, raw_bytes(), binary, elements, index, before, row)
+        check_declared(name, f"the PLY header's {count} {el_name} rows", needed, remaining)
+        remaining -= needed
+        before += needed if binary else count
 
 
 def _line_of(raw: bytes, offset: int) -> int:
@@ -142,9 +220,12 @@ def read_ply(file: str | os.PathLike | IO[bytes]) -> PointCloudData:
     if isinstance(file, (str, os.PathLike)):
         # plyfile memory-maps binary data when given a path (fast); arrays are copied below.
         source: Any = os.fspath(file)
-        if os.path.getsize(source) == 0:
+        size = os.path.getsize(source)
+        if size == 0:
             msg = f"{name}: file is empty"
             raise FileFormatError(msg)
+        with open(source, "rb") as fh:
+            head = fh.read(_HEADER_LIMIT)
 
         def raw_bytes() -> bytes:
             with open(source, "rb") as fh:
@@ -155,9 +236,11 @@ def read_ply(file: str | os.PathLike | IO[bytes]) -> PointCloudData:
             msg = f"{name}: file is empty"
             raise FileFormatError(msg)
         source = io.BytesIO(raw)
+        head, size = raw[:_HEADER_LIMIT], len(raw)
 
         def raw_bytes() -> bytes:
             return raw
+    _check_sizes(name, head, size, raw_bytes)
     try:
         data = plyfile.PlyData.read(source)
         elements = {el.name: el for el in data.elements}

@@ -43,7 +43,7 @@ def _decode(name: str, raw: bytes) -> str:
         msg = f"{name}: not a text point file: binary data (NUL byte at byte offset {nul})"
         raise FileFormatError(msg)
     try:
-        return raw.decode("utf-8")
+        return raw.decode("utf-8-sig")  # a byte order mark (as spreadsheets write) is not data
     except UnicodeDecodeError as exc:
         msg = f"{name}: not a text point file: byte offset {exc.start} is not UTF-8 text"
         raise FileFormatError(msg) from None
