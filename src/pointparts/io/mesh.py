@@ -240,7 +240,8 @@ def read_obj(file: str | os.PathLike | IO[bytes]) -> PointCloudData:
             except ValueError:
                 verts.append([])
             if len(verts[-1]) != 3:
-                msg = f"{name}: line {no}: vertex {len(verts)} is not 3 numbers: {line[:60].decode('latin-1')!r}"
+                text = line[:60].decode("latin-1")
+                msg = f"{name}: line {no}: vertex {len(verts)} is not 3 numbers: {text!r}"
                 raise FileFormatError(msg)
         elif tok[0] == b"f":
             if len(tok) < 4:

@@ -125,7 +125,7 @@ def _check_sizes(name: str, head: bytes, size: int, raw_bytes: Any) -> None:
             elements[-1][2].append(("list", tok[4], _TYPE_SIZES.get(tok[2], 1)))
         elif len(tok) == 3 and tok[0] == "property" and elements:
             elements[-1][2].append(("scalar", tok[2], _TYPE_SIZES.get(tok[1], 1)))
-    for el_name, count, props in elements:
+    for el_name, _, props in elements:
         if el_name == "vertex":
             lists = [p for kind, p, _ in props if kind == "list" and p in ("x", "y", "z")]
             if lists:
