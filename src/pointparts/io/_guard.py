@@ -68,10 +68,10 @@ def check_declared(name: str, what: str, needed: int, present: int) -> None:
     Examples
     --------
     >>> check_declared("a.ply", "the header's 10 rows", 120, 120)
-    >>> check_declared("a", "10**12 rows", 10**13, 120)
+    >>> check_declared("a", "n rows", 10**13, 120)
     Traceback (most recent call last):
     ...
-    pointparts.errors.FileFormatError: a: 10**12 rows need at least 9.09 TB but the file holds 120 bytes of data
+    pointparts.errors.FileFormatError: a: n rows need at least 9.09 TB but the file holds 120 bytes of data
     """
     if needed > present:
         msg = f"{name}: {what} need at least {_size(needed)} but the file holds {_size(present)} of data"
