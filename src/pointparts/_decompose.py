@@ -103,8 +103,9 @@ def decompose(
     n_parts : int, optional
         Exact number of final parts; by default chosen by the method.
     max_depth : int, optional
-        Deepest hierarchy level; the fuzzy method's default is 8 with automatic parts and
-        unlimited with ``n_parts``; the convexity method's is unlimited (None or 0).
+        Deepest hierarchy level, at least 1 (the root, the whole object, is level 0); the
+        fuzzy method's default is 8 with automatic parts and unlimited with ``n_parts``; the
+        convexity method's is unlimited.
     boundary : {"mincut", "argmax"}, default="mincut"
         Boundaries between parts by minimum cut (PyMaxflow), or the most likely part.
     smooth_normals : bool, default=False
@@ -164,7 +165,7 @@ def decompose(
     if deprecated:
         options, fallback_options = _apply_deprecated(deprecated, options, fallback_options)
     n_parts = check_int(n_parts, name="n_parts", minimum=1, allow_none=True)
-    max_depth = check_int(max_depth, name="max_depth", minimum=0, allow_none=True)
+    max_depth = check_int(max_depth, name="max_depth", minimum=1, allow_none=True)
     boundary = check_option(boundary, ("mincut", "argmax"), name="boundary")
     if not isinstance(smooth_normals, (bool, np.bool_)):
         msg = f"smooth_normals must be true or false, got {smooth_normals!r}"

@@ -126,6 +126,9 @@ def check_random_state(seed: Any) -> np.random.Generator:
     if isinstance(seed, np.random.Generator):
         return seed
     if seed is None or (isinstance(seed, (int, np.integer)) and not isinstance(seed, bool)):
+        if seed is not None and seed < 0:
+            msg = f"random_state must be a non-negative integer, got {seed}"
+            raise InvalidInputError(msg)
         return np.random.default_rng(seed)
     msg = f"random_state must be None, an int or a numpy Generator, got {seed!r}"
     raise InvalidInputError(msg)

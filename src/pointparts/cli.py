@@ -4,8 +4,12 @@ from __future__ import annotations
 
 import argparse
 import logging
+import os
+import signal
 import sys
+import threading
 import time
+import warnings
 from collections.abc import Sequence
 from pathlib import Path
 
@@ -235,7 +239,11 @@ def _parse_size(text: str) -> tuple[int, int]:
     if len(parts) != 2 or not all(p.strip().isdigit() for p in parts):
         msg = f"--size must be WIDTHxHEIGHT in pixels, such as 1200x1000, got {text!r}"
         raise InvalidInputError(msg)
-    return int(parts[0]), int(parts[1])
+    width, height = int(parts[0]), int(parts[1])
+    if not (16 <= width <= _MAX_SIDE and 16 <= height <= _MAX_SIDE):
+        msg = f"--size: width and height must be from 16 to {_MAX_SIDE} pixels, got {text!r}"
+        raise InvalidInputError(msg)
+    return width, height
 
 
 def _parse_level(text: str) -> str | int:
@@ -251,6 +259,7 @@ def _run_render(args: argparse.Namespace) -> int:
     from .io import check_output_path, load_result
     from .viz import save_png
 
+    _check_numbers(args)
     check_output_path(args.output, overwrite=args.overwrite)
     options = dict(levels=_parse_level(args.level), views=[v.strip() for v in args.views.split(",")],
                    frame=args.frame, size=None if args.size is None else _parse_size(args.size),
@@ -266,6 +275,7 @@ def _run_view(args: argparse.Namespace) -> int:
     from .io import check_output_path, load_result
     from .viz import write_html
 
+    _check_numbers(args)
     check_output_path(args.output, overwrite=args.overwrite)
     points, tree = load_result(args.result, tree=args.tree)
     write_html(args.output, points, tree, overwrite=args.overwrite, max_points=args.max_points,
@@ -274,33 +284,112 @@ def _run_view(args: argparse.Namespace) -> int:
     return 0
 
 
-def _decompose_file(args: argparse.Namespace, source: Path, outputs: dict[str, Path | None]) -> tuple:
-    """Read ``source``, decompose it, write the requested outputs; return (data, result, seconds)."""
-    from .io import (
-        check_output_path,
-        read_points,
-        write_face_labels,
-        write_labels,
-        write_result_points,
-        write_tree,
-        writer_for,
-    )
+def _check_outputs(source: Path, outputs: dict[str, Path | None], *, overwrite: bool) -> None:
+    """Refuse, before any work, an output that cannot be written, is given twice or is the input."""
+    from .io import check_output_path, writer_for
+    from .io._atomic import check_folder_writable
 
-    # Refuse unwritable outputs before the work, not after it.
+    seen: dict[str, str] = {}
     for key, path in outputs.items():
-        if path is not None:
-            check_output_path(path, overwrite=args.overwrite)
-            if key == "output":
-                writer_for(path)
+        if path is None:
+            continue
+        flag = "-o" if key == "output" else "--" + key.replace("_", "-")
+        check_output_path(path, overwrite=overwrite)
+        if key == "output":
+            writer_for(path)
+        real = os.path.realpath(path)
+        if real in seen:
+            msg = f"{path}: given as both {seen[real]} and {flag}; each output needs its own file"
+            raise InvalidInputError(msg)
+        seen[real] = flag
+        if real == os.path.realpath(source) or (path.exists() and source.exists() and path.samefile(source)):
+            msg = f"{path}: is the input file; {flag} must name another file"
+            raise InvalidInputError(msg)
+        check_folder_writable(path)
+
+
+def _check_can_hold(path: Path, data) -> None:
+    """Write the first points of the result's fields to memory: an output format that cannot hold
+    the input's properties is refused before the work, not after it."""
+    import io as _io
+
+    import numpy as np
+
+    from .io import result_data, writer_for
+    from .io._data import PointCloudData
+    from .result import Decomposition, PartTree
+
+    k = min(data.n_points, 16)
+    head = PointCloudData(points=data.points[:k], normals=None if data.normals is None else data.normals[:k],
+                          colors=None if data.colors is None else data.colors[:k],
+                          attributes={key: v[:k] for key, v in data.attributes.items()}, source=data.source)
+    zeros = np.zeros(k, dtype=np.int64)
+    tree = PartTree(parent=np.array([-1]), depth=np.array([0]), size=np.array([k]),
+                    representative=np.array([0]), weight=np.ones(1), point_node=zeros)
+    result = Decomposition(labels=zeros, tree=tree, membership=None, boundary_mask=np.zeros(k, bool),
+                           base_indices=np.arange(k), patch=zeros, normals=np.tile([0.0, 0.0, 1.0], (k, 1)))
+    buffer = _io.BytesIO()
+    buffer.name = os.fspath(path)
+    try:
+        writer_for(path)(buffer, result_data(head, result))
+    except Exception as exc:  # a writer refusing a property name or type
+        text = str(exc)
+        if text.startswith(f"{path}: "):
+            text = text[len(f"{path}: "):]
+        msg = f"{path}: cannot hold the input's properties: {text}"
+        raise InvalidInputError(msg) from None
+
+
+_MAX_SEED = 2**32 - 1
+_MAX_SIDE = 8192
+
+
+def _check_numbers(args: argparse.Namespace) -> None:
+    """Refuse, before any work, a number option outside its range (the range is in the message)."""
+    from .io import MAX_SAMPLE, MIN_POINTS
+
+    ranges = {"seed": ("--seed", 0, _MAX_SEED), "sample": ("--sample", MIN_POINTS, MAX_SAMPLE),
+              "parts": ("--parts", 1, None), "depth": ("--depth", 1, None),
+              "max_points": ("--max-points", 1, None), "points": ("--points", MIN_POINTS, MAX_SAMPLE),
+              "jobs": ("--jobs", 1, 256)}
+    for key, (flag, low, high) in ranges.items():
+        value = getattr(args, key, None)
+        if not isinstance(value, int) or isinstance(value, bool):
+            continue
+        if value < low or (high is not None and value > high):
+            allowed = f"from {low} to {high}" if high is not None else f"at least {low}"
+            extra = "; omit it for no limit" if key == "depth" else ""
+            msg = f"{flag} must be an integer {allowed}, got {value}{extra}"
+            raise InvalidInputError(msg)
+
+
+def _decompose_file(args: argparse.Namespace, source: Path, outputs: dict[str, Path | None]) -> tuple:
+    """Read ``source``, decompose it, write the requested outputs; return (data, result, seconds).
+
+    Every output is checked before the reading and the work; run inside
+    :func:`~pointparts.io._atomic.output_transaction` (as :func:`main` does), the outputs appear
+    together at the end or not at all.
+    """
+    from .io import read_points, write_face_labels, write_labels, write_result_points, write_tree
+
+    _check_numbers(args)
+    _check_outputs(source, outputs, overwrite=args.overwrite)
+    method_kwargs = _method_kwargs(args)  # every option checked before the reading
     start = time.perf_counter()
     data = read_points(source, sample=getattr(args, "sample", 50000),
                        vertices=getattr(args, "vertices", False), random_state=args.seed)
     if outputs.get("face_labels") is not None and data.faces is None:
         msg = f"{source}: --face-labels needs a mesh input (.off, .obj, .stl or a PLY with faces)"
         raise InvalidInputError(msg)
+    n_parts = method_kwargs.get("n_parts")
+    if n_parts is not None and n_parts > data.n_points:
+        msg = f"{source}: --parts {n_parts} asks for more parts than the {data.n_points} points it has"
+        raise InvalidInputError(msg)
+    if outputs.get("output") is not None:
+        _check_can_hold(outputs["output"], data)
     from ._decompose import decompose
 
-    result = decompose(data.points, data.normals, progress=not args.quiet, **_method_kwargs(args))
+    result = decompose(data.points, data.normals, progress=not args.quiet, **method_kwargs)
     seconds = time.perf_counter() - start
     if outputs.get("output") is not None:
         write_result_points(outputs["output"], data, result, overwrite=args.overwrite)
@@ -360,6 +449,7 @@ def _run_benchmark(args: argparse.Namespace) -> int:
 
     from .evaluation.psb import run_benchmark
 
+    _check_numbers(args)
     options = _method_kwargs(args)
     options.pop("n_parts", None)
     seed = options.pop("random_state")
@@ -380,19 +470,82 @@ def _run_benchmark(args: argparse.Namespace) -> int:
     return 0
 
 
+class Terminated(BaseException):
+    """SIGTERM (``kill PID``), turned into an exception so that the run cleans up like on Ctrl-C."""
+
+
+def _on_sigterm(signum: int, frame: object) -> None:
+    raise Terminated
+
+
+def _error_text(exc: BaseException) -> str:
+    """One line for an error; an OSError names its file."""
+    if isinstance(exc, OSError) and not isinstance(exc, PointpartsError):
+        name = exc.filename
+        what = exc.strerror or str(exc)
+        if exc.filename2 is not None:
+            name = f"{exc.filename} -> {exc.filename2}"
+        return f"{name}: {what}" if name is not None else what
+    return " ".join(str(exc).split("\n")[0].split()) or type(exc).__name__
+
+
+def _setup_messages(quiet: bool, verbose: bool) -> None:
+    """Our log lines as ``pointparts: ...``, Python warnings as one ``pointparts: warning: ...`` line
+    (silenced by -q), and third-party loggers (trimesh, matplotlib, laspy) only with -v."""
+    level = logging.WARNING if quiet else (logging.DEBUG if verbose else logging.INFO)
+    handler = logging.StreamHandler(sys.stderr)
+    handler.setFormatter(logging.Formatter("pointparts: %(message)s"))
+    log.handlers[:] = [handler]
+    log.setLevel(level)
+    log.propagate = False
+    root = logging.getLogger()
+    other = logging.StreamHandler(sys.stderr)
+    other.setFormatter(logging.Formatter("pointparts: [%(name)s] %(levelname)s: %(message)s"))
+    other.setLevel(logging.DEBUG if verbose else logging.CRITICAL + 1)
+    root.handlers[:] = [other]
+    root.setLevel(logging.DEBUG if verbose else logging.WARNING)
+    shown: set[str] = set()
+
+    def showwarning(message, category, filename, lineno, file=None, line=None) -> None:
+        text = " ".join(str(message).split())
+        if quiet or text in shown:
+            return
+        shown.add(text)
+        print(f"pointparts: warning: {text}", file=sys.stderr)
+
+    warnings.showwarning = showwarning
+    warnings.simplefilter("default")
+
+
 def main(argv: Sequence[str] | None = None) -> int:
-    """Run the command line; return the exit status (0 ok, 1 failure, 2 usage)."""
+    """Run the command line; return the exit status (0 ok, 1 failure, 2 usage, 130 Ctrl-C, 143 SIGTERM).
+
+    Every output of a run appears together at its end, or none does (an error, Ctrl-C or
+    SIGTERM removes them and their temporary files).
+    """
+    from .io._atomic import output_transaction
+
     parser = build_parser()
     args = parser.parse_args(argv)
-    level = logging.WARNING if args.quiet else (logging.DEBUG if args.verbose else logging.INFO)
-    logging.basicConfig(level=level, format="pointparts: %(message)s", stream=sys.stderr, force=True)
+    previous = None
+    if threading.current_thread() is threading.main_thread():
+        previous = signal.signal(signal.SIGTERM, _on_sigterm)
     try:
-        return args.func(args)
-    except (PointpartsError, OSError) as exc:
+        with warnings.catch_warnings(), output_transaction():
+            _setup_messages(args.quiet, args.verbose)
+            return args.func(args)
+    except (PointpartsError, OSError, MemoryError) as exc:
         if args.debug:
             raise
-        print(f"pointparts: error: {exc}", file=sys.stderr)
+        text = "out of memory" if isinstance(exc, MemoryError) else _error_text(exc)
+        print(f"pointparts: error: {text}", file=sys.stderr)
         return 1
     except KeyboardInterrupt:
         print("pointparts: interrupted", file=sys.stderr)
         return 130
+    except Terminated:
+        print("pointparts: terminated", file=sys.stderr)
+        return 143
+    finally:
+        if previous is not None:
+            signal.signal(signal.SIGTERM, previous)
