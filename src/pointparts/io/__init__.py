@@ -151,7 +151,7 @@ _COMPRESSED = ((b"\x1f\x8b", "gzip", "gunzip"), (b"BZh", "bzip2", "bunzip2"), (b
 
 
 def _check_not_compressed(name: str, path: Path, ext: str) -> None:
-    """Refuse a file compressed as a whole (but not the zip that an .npz is)."""
+    """Refuse a file compressed as a whole (but not the zip that an .npz is: read_npy names it)."""
     try:
         with open(path, "rb") as fh:
             magic = fh.read(6)
@@ -159,7 +159,7 @@ def _check_not_compressed(name: str, path: Path, ext: str) -> None:
         msg = f"{name}: cannot read: {exc.strerror or exc}"
         raise InvalidInputError(msg) from None
     for prefix, kind, tool in _COMPRESSED:
-        if magic.startswith(prefix) and not (kind == "zip" and ext == ".npz"):
+        if magic.startswith(prefix) and not (kind == "zip" and ext in (".npz", ".npy")):
             msg = f"{name}: is a {kind}-compressed file, not {ext} data; decompress it first ({tool})"
             raise FileFormatError(msg)
 

@@ -72,8 +72,11 @@ def _element_error(name: str, raw: bytes, exc: Any) -> FileFormatError:
 
 
 def _short_data(name: str, raw: bytes, binary: bool, elements: list, index: int, rows_before: int,
-                row_bytes: int) -> FileFormatError:
-    """The message for data shorter than element ``index`` needs, with the rows it does hold."""
+                row_bytes: int) -> FileFormatError | None:
+    """The message for data shorter than element ``index`` needs, with the rows it does hold.
+
+    None when an ASCII file has the lines but they are too short: plyfile then names the row.
+    """
     el_name, count, props = elements[index]
     start = _header_end(raw)
     if binary:
@@ -91,6 +94,8 @@ def _short_data(name: str, raw: bytes, binary: bool, elements: list, index: int,
     if lines and not lines[-1].strip():
         lines.pop()
     have = max(len(lines) - rows_before, 0)
+    if have >= count:
+        return None
     msg = (f"{name}: the PLY header declares {count} {el_name} rows but the data holds only {have} "
            f"(it ends after line {_line_of(raw, start) + rows_before + have - 1})")
     return FileFormatError(msg)
@@ -103,12 +108,20 @@ def _check_sizes(name: str, head: bytes, size: int, raw_bytes: Any) -> None:
     binary row takes at least the bytes of its scalars and list counts, an ASCII row two
     bytes per value (a digit and a separator). Headers plyfile cannot parse are left to it.
     """
+    if not head.startswith(b"ply"):
+        msg = f"{name}: not a valid PLY file: bad header at line 1: expected 'ply'"
+        raise FileFormatError(msg)
     end = _header_end(head)
     if end < 0:
         return
+    try:
+        head[:end].decode("ascii")
+    except UnicodeDecodeError as exc:
+        msg = f"{name}: not a valid PLY file: the header is not ASCII text (byte offset {exc.start})"
+        raise FileFormatError(msg) from None
     fmt = ""
     elements: list[list] = []  # [name, count, properties: list of (kind, name, size)]
-    for line in head[:end].decode("ascii", errors="replace").splitlines():
+    for line in head[:end].decode("ascii").splitlines():
         tok = line.split()
         if len(tok) >= 2 and tok[0] == "format":
             fmt = tok[1]
@@ -138,7 +151,10 @@ def _check_sizes(name: str, head: bytes, size: int, raw_bytes: Any) -> None:
         row = sum(s for _, _, s in props) if binary else 2 * len(props)
         needed = count * max(row, 1)
         if needed > remaining and size < 1 << 30:
-            raise _short_data(name, raw_bytes(), binary, elements, index, before, row)
+            error = _short_data(name, raw_bytes(), binary, elements, index, before, row)
+            if error is None:  # as many lines as rows, so parsing them allocates no more than the file
+                return
+            raise error
         check_declared(name, f"the PLY header's {count} {el_name} rows", needed, remaining)
         remaining -= needed
         before += needed if binary else count
@@ -256,6 +272,8 @@ def read_ply(file: str | os.PathLike | IO[bytes]) -> PointCloudData:
                 msg = f"{name}: PLY face element has no vertex_indices list"
                 raise FileFormatError(msg)
             face_data = face_el.data[field]
+    except FileFormatError:
+        raise
     except plyfile.PlyHeaderParseError as exc:
         line = getattr(exc, "line", None)
         what = str(exc).split(": ", 1)[-1]
