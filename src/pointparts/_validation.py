@@ -100,8 +100,9 @@ def check_option(value: Any, allowed: Iterable[Any], *, name: str) -> Any:
     return value
 
 
-def check_int(value: Any, *, name: str, minimum: int | None = None, allow_none: bool = False) -> int | None:
-    """Return ``value`` as an int no smaller than ``minimum``, or raise."""
+def check_int(value: Any, *, name: str, minimum: int | None = None, allow_none: bool = False,
+              maximum: int | None = None) -> int | None:
+    """Return ``value`` as an int in [``minimum``, ``maximum``], or raise."""
     if value is None and allow_none:
         return None
     if isinstance(value, bool) or not isinstance(value, (int, np.integer)):
@@ -109,6 +110,9 @@ def check_int(value: Any, *, name: str, minimum: int | None = None, allow_none: 
         raise InvalidInputError(msg)
     if minimum is not None and value < minimum:
         msg = f"{name} must be at least {minimum}, got {value}"
+        raise InvalidInputError(msg)
+    if maximum is not None and value > maximum:
+        msg = f"{name} must be at most {maximum}, got {value}"
         raise InvalidInputError(msg)
     return int(value)
 
@@ -134,6 +138,9 @@ def check_random_state(seed: Any) -> np.random.Generator:
     if isinstance(seed, np.random.Generator):
         return seed
     if seed is None or (isinstance(seed, (int, np.integer)) and not isinstance(seed, bool)):
+        if seed is not None and seed < 0:
+            msg = f"random_state must be a non-negative integer, got {seed}"
+            raise InvalidInputError(msg)
         return np.random.default_rng(seed)
     msg = f"random_state must be None, an int or a numpy Generator, got {seed!r}"
     raise InvalidInputError(msg)
