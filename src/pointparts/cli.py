@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import argparse
 import logging
+import os
 import sys
 import time
 from collections.abc import Sequence
@@ -184,6 +185,7 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--overwrite", action="store_true", help="replace existing report files")
     _add_decompose_options(p, parts=False)
     p.set_defaults(func=_run_benchmark)
+    _add_batch_parser(sub)
     return parser
 
 
@@ -276,41 +278,11 @@ def _run_view(args: argparse.Namespace) -> int:
 
 def _decompose_file(args: argparse.Namespace, source: Path, outputs: dict[str, Path | None]) -> tuple:
     """Read ``source``, decompose it, write the requested outputs; return (data, result, seconds)."""
-    from .io import (
-        check_output_path,
-        read_points,
-        write_face_labels,
-        write_labels,
-        write_result_points,
-        write_tree,
-        writer_for,
-    )
+    from .batch import decompose_file
 
-    # Refuse unwritable outputs before the work, not after it.
-    for key, path in outputs.items():
-        if path is not None:
-            check_output_path(path, overwrite=args.overwrite)
-            if key == "output":
-                writer_for(path)
-    start = time.perf_counter()
-    data = read_points(source, sample=getattr(args, "sample", 50000),
-                       vertices=getattr(args, "vertices", False), random_state=args.seed)
-    if outputs.get("face_labels") is not None and data.faces is None:
-        msg = f"{source}: --face-labels needs a mesh input (.off, .obj, .stl or a PLY with faces)"
-        raise InvalidInputError(msg)
-    from ._decompose import decompose
-
-    result = decompose(data.points, data.normals, progress=not args.quiet, **_method_kwargs(args))
-    seconds = time.perf_counter() - start
-    if outputs.get("output") is not None:
-        write_result_points(outputs["output"], data, result, overwrite=args.overwrite)
-    if outputs.get("labels") is not None:
-        write_labels(outputs["labels"], result.labels, overwrite=args.overwrite)
-    if outputs.get("tree") is not None:
-        write_tree(outputs["tree"], result.tree, overwrite=args.overwrite)
-    if outputs.get("face_labels") is not None:
-        write_face_labels(outputs["face_labels"], data, result.labels, overwrite=args.overwrite)
-    return data, result, seconds
+    return decompose_file(source, outputs, sample=getattr(args, "sample", 50000),
+                          vertices=getattr(args, "vertices", False), overwrite=args.overwrite,
+                          progress=not args.quiet, **_method_kwargs(args))
 
 
 def _run_decompose(args: argparse.Namespace) -> int:
@@ -377,6 +349,75 @@ def _run_benchmark(args: argparse.Namespace) -> int:
     if args.report is not None:
         paths = result.write_report(args.report, overwrite=args.overwrite)
         print(f"benchmark: wrote {', '.join(str(p) for p in paths)}")
+    return 0
+
+
+def _add_batch_parser(sub: argparse._SubParsersAction) -> None:
+    """The ``batch`` subcommand: many files on Dask workers (pointparts.batch)."""
+    from .io import available_formats
+
+    writable = sorted(ext[1:] for ext, info in available_formats().items() if info["write"])
+    p = sub.add_parser("batch", help="decompose many files on Dask workers, on this machine or a cluster")
+    p.add_argument("inputs", nargs="+", type=Path, metavar="INPUT",
+                   help="files, folders (see --glob) or lists of paths (one per line, or a CSV with an "
+                        "'input' column such as a pointparts-batch.csv)")
+    p.add_argument("-o", "--output-dir", type=Path, required=True, metavar="OUTDIR",
+                   help="outputs mirror the input tree here; the manifest is OUTDIR/pointparts-batch.csv")
+    p.add_argument("--glob", default="**/*", metavar="PATTERN",
+                   help="files of a folder, e.g. '**/*.ply' (** recurses; default: every readable file)")
+    p.add_argument("--format", choices=(*writable, "none"), default="ply",
+                   help="format of NAME.parts.FORMAT, the points with labels, levels and colours; "
+                        "none: do not write it (default: ply)")
+    p.add_argument("--labels", action="store_true", help="also write NAME.labels.txt, one label per point")
+    p.add_argument("--tree", action="store_true", help="also write NAME.tree.json, the part tree")
+    p.add_argument("--face-labels", action="store_true",
+                   help="also write NAME.face-labels.txt, one label per face (mesh inputs)")
+    p.add_argument("--png", action="store_true", help="also write NAME.png, a picture of the levels")
+    p.add_argument("--resume", action="store_true",
+                   help="keep the files an earlier run finished (same input size, time and options); "
+                        "redo the rest")
+    p.add_argument("--overwrite", action="store_true", help="replace existing outputs and manifest")
+    g = p.add_argument_group("engine (Dask)")
+    g.add_argument("--scheduler", default=os.environ.get("POINTPARTS_SCHEDULER") or None,
+                   metavar="tcp://HOST:8786",
+                   help="a running Dask scheduler (default: $POINTPARTS_SCHEDULER, else a local cluster)")
+    g.add_argument("--workers", type=int, default=None, metavar="N",
+                   help="worker processes of the local cluster (default: one per core)")
+    g.add_argument("--memory-limit", default="auto", metavar="SIZE",
+                   help="memory of each local worker, e.g. 4GiB; past it the worker is restarted and its "
+                        "file fails (default: auto, the memory shared equally)")
+    g.add_argument("-q", "--quiet", action="store_true", default=argparse.SUPPRESS, help="no progress bar")
+    g.add_argument("-v", "--verbose", action="store_true", default=argparse.SUPPRESS,
+                   help="detailed log, with the address of the Dask dashboard")
+    g = p.add_argument_group("input")
+    g.add_argument("--sample", type=int, default=50000, metavar="N",
+                   help="points sampled on the surface of a mesh input (default: 50000)")
+    g.add_argument("--vertices", action="store_true",
+                   help="use a mesh's vertices (area-weighted normals) instead of sampling its surface")
+    _add_decompose_options(p)
+    p.set_defaults(func=_run_batch)
+
+
+def _run_batch(args: argparse.Namespace) -> int:
+    from .batch import MANIFEST_NAME, decompose_files
+
+    start = time.perf_counter()
+    records = decompose_files(
+        args.inputs, args.output_dir, scheduler=args.scheduler, workers=args.workers,
+        memory_limit=args.memory_limit, pattern=args.glob,
+        format=None if args.format == "none" else args.format, labels=args.labels, tree=args.tree,
+        face_labels=args.face_labels, png=args.png, sample=args.sample, vertices=args.vertices,
+        overwrite=args.overwrite, resume=args.resume, progress=not args.quiet,
+        dashboard=args.verbose, **_method_kwargs(args))
+    seconds = time.perf_counter() - start
+    count = {s: sum(r.status == s for r in records) for s in ("done", "skipped", "failed")}
+    manifest = args.output_dir / MANIFEST_NAME
+    print(f"batch: {count['done']} done, {count['skipped']} skipped, {count['failed']} failed of "
+          f"{len(records)} files in {seconds:.1f} s -> {manifest}")
+    if count["failed"]:
+        print(f"pointparts: error: {count['failed']} of {len(records)} files failed (see {manifest})",
+              file=sys.stderr)
+        return 1
     return 0
 
 
