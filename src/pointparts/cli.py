@@ -179,7 +179,11 @@ def build_parser() -> argparse.ArgumentParser:
                    help="do not give the method the face normals; it estimates them")
     p.add_argument("--weighting", choices=("area", "faces"), default="area",
                    help="measure of a face set in the metrics (default: area)")
-    p.add_argument("--jobs", type=int, default=1, metavar="N", help="worker processes (default: 1)")
+    p.add_argument("--workers", "--jobs", type=int, default=1, metavar="N", dest="jobs",
+                   help="worker processes of a local Dask cluster; 1: in this process (default: 1)")
+    p.add_argument("--scheduler", default=os.environ.get("POINTPARTS_SCHEDULER") or None,
+                   metavar="tcp://HOST:8786", help="run the models on a running Dask scheduler "
+                                                   "(default: $POINTPARTS_SCHEDULER)")
     p.add_argument("--report", type=Path, default=None, metavar="DIR",
                    help="write DIR/models.csv (per model) and DIR/report.md")
     p.add_argument("--overwrite", action="store_true", help="replace existing report files")
@@ -342,7 +346,8 @@ def _run_benchmark(args: argparse.Namespace) -> int:
                 raise FileExistsError(msg)
     result = run_benchmark(args.data, ids=args.ids, n_points=args.points, parts=args.parts,
                            use_normals=not args.no_normals, weighting=args.weighting, counts=args.counts,
-                           method_options=options, random_state=seed, jobs=args.jobs)
+                           method_options=options, random_state=seed, jobs=args.jobs,
+                           scheduler=args.scheduler)
     Console().print(result.summary_table())
     print(f"benchmark: mean Rand Index error {result.mean()['ri']:.3f} (human vs human "
           f"{result.mean('human')['ri']:.3f}) over {len(result.models)} models, {result.seconds:.1f} s")

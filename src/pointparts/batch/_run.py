@@ -16,7 +16,7 @@ from pathlib import Path
 from typing import Any
 
 from ..errors import InvalidInputError, MissingDependencyError, PointpartsError
-from ._engine import dask_client, worker_name
+from ._engine import dask_client, require_distributed, worker_name
 from ._file import decompose_file
 from ._inputs import BatchInput, find_inputs, output_paths
 from ._manifest import MANIFEST_NAME, BatchRecord, ManifestLog, read_manifest
@@ -76,7 +76,22 @@ def _decompose_job(job: dict[str, Any]) -> dict[str, Any]:
     return record
 
 
-def _digest(settings: dict[str, Any]) -> str:
+def _digest(options: dict[str, Any], **reading: Any) -> str:
+    """A digest of everything the outputs depend on: decompose()'s options with their defaults filled in.
+
+    Raises InvalidInputError for an unknown method or fallback.
+    """
+    import inspect
+
+    from .._decompose import decompose
+    from .._options import resolve_method
+
+    settings = {name: p.default for name, p in inspect.signature(decompose).parameters.items()
+                if p.kind is p.KEYWORD_ONLY and name not in ("n_jobs", "progress")}
+    settings.update(options, **reading)
+    settings["method"] = resolve_method(settings["method"])
+    if settings["fallback"] is not None:
+        settings["fallback"] = resolve_method(settings["fallback"], name="fallback")
     return hashlib.sha1(repr(sorted(settings.items())).encode()).hexdigest()[:12]
 
 
@@ -104,9 +119,13 @@ def _remove_staging(record: BatchRecord) -> None:
 
 @contextlib.contextmanager
 def _progress_bar(enabled: bool, total: int) -> Iterator[Any]:
-    """Yield ``update(done, failed)`` and ``say(line)``; a rich bar over the files on stderr if enabled."""
+    """Yield ``update(done, failed)`` and ``say(error)``; a rich bar over the files on stderr if enabled.
+
+    Errors are logged (``pointparts: error: FILE: problem`` under the command line), or printed
+    above the bar.
+    """
     if not enabled:
-        yield (lambda done, failed: None), (lambda line: log.warning("%s", line))
+        yield (lambda done, failed: None), (lambda error: log.warning("error: %s", error))
         return
     from rich.console import Console
     from rich.progress import (
@@ -119,8 +138,8 @@ def _progress_bar(enabled: bool, total: int) -> Iterator[Any]:
     )
 
     columns = (TextColumn("batch"), BarColumn(), MofNCompleteColumn(),
-               TextColumn("{task.fields[done]} done, {task.fields[failed]} failed, {task.fields[rate]}"),
-               TimeElapsedColumn(), TextColumn("left"), TimeRemainingColumn())
+               TextColumn("{task.fields[done]} done, {task.fields[failed]} failed, {task.fields[rate]},"),
+               TimeElapsedColumn(), TextColumn("elapsed,"), TimeRemainingColumn(), TextColumn("left"))
     start = time.perf_counter()
     with Progress(*columns, console=Console(stderr=True), transient=False) as progress:
         task = progress.add_task("files", total=total, done=0, failed=0, rate="- files/min")
@@ -130,7 +149,11 @@ def _progress_bar(enabled: bool, total: int) -> Iterator[Any]:
             progress.update(task, completed=done + failed, done=done, failed=failed,
                             rate=f"{(done + failed) / minutes:.1f} files/min" if minutes > 0 else "")
 
-        yield update, (lambda line: progress.console.print(line, markup=False, highlight=False, soft_wrap=True))
+        def say(error: str) -> None:
+            line = f"pointparts: error: {error}"
+            progress.console.print(line, markup=False, highlight=False, soft_wrap=True)
+
+        yield update, say
 
 
 def decompose_files(
@@ -218,6 +241,8 @@ def decompose_files(
     """
     from ..io import writer_for
 
+    if client is None:
+        require_distributed()
     out_dir = Path(out_dir)
     if format is not None:
         writer_for(f"points.{format}")
@@ -239,7 +264,7 @@ def decompose_files(
         msg = f"{manifest}: exists; use --resume to go on with that run or --overwrite to redo it"
         raise InvalidInputError(msg)
     earlier = read_manifest(manifest) if resume and manifest.is_file() else {}
-    digest = _digest({**options, "sample": sample, "vertices": vertices})
+    digest = _digest(options, sample=sample, vertices=vertices)
     out_dir.mkdir(parents=True, exist_ok=True)
 
     records: list[BatchRecord] = []
@@ -304,7 +329,7 @@ def _run_jobs(jobs: dict[int, dict[str, Any]], records: list[BatchRecord], book:
                 counts[record.status] += 1
                 book.add(record)
                 if record.status == "failed":
-                    say(f"pointparts: error: {record.error}")
+                    say(record.error)
                 update(counts["done"], counts["failed"])
         except BaseException:
             client.cancel(list(futures))

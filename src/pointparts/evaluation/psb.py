@@ -33,7 +33,6 @@ import os
 import re
 import time
 from collections.abc import Callable, Sequence
-from concurrent.futures import ProcessPoolExecutor
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
@@ -676,6 +675,8 @@ def run_benchmark(
     random_state: int = 0,
     jobs: int = 1,
     method: Callable[..., Any] | None = None,
+    scheduler: str | None = None,
+    client: Any = None,
 ) -> BenchmarkResult:
     """Run the benchmark on a folder in the Princeton Segmentation Benchmark's layout.
 
@@ -700,11 +701,17 @@ def run_benchmark(
     random_state : int, default=0
         Seed of sampling and method, the same for every model.
     jobs : int, default=1
-        Worker processes (one model per task). With ``jobs > 1`` the default method runs
-        with ``n_jobs=1`` unless ``method_options`` says otherwise.
+        Worker processes of a local Dask cluster (one model per task); 1 runs in this process,
+        without Dask. On Dask workers the default method runs with ``n_jobs=1`` unless
+        ``method_options`` says otherwise. The scores do not depend on it.
     method : callable, default=None
         Segmentation method (see :func:`evaluate_model`); None uses
         :func:`pointparts.decompose`.
+    scheduler : str, default=None
+        Address of a running Dask scheduler (``tcp://host:8786``) to run the models on;
+        ``jobs`` is then unused. The data folder must be readable by the workers.
+    client : distributed.Client, default=None
+        Run on this Dask client's cluster.
 
     Returns
     -------
@@ -716,6 +723,8 @@ def run_benchmark(
         If the folder or one of its files is malformed.
     InvalidInputError
         If an option is invalid or no model is found.
+    MissingDependencyError
+        If Dask is needed (``jobs > 1``, ``scheduler`` or ``client``) and not installed.
     """
     n_points = check_int(n_points, name="n_points", minimum=10)
     jobs = check_int(jobs, name="jobs", minimum=1)
@@ -736,17 +745,20 @@ def run_benchmark(
         for model in models:
             _target_parts(model, parts)
     options = dict(method_options or {})
-    if jobs > 1 and method is None:
-        options.setdefault("n_jobs", 1)  # one process per model already; do not oversubscribe the cores
+    in_process = jobs == 1 and scheduler is None and client is None
+    if not in_process and method is None:
+        options.setdefault("n_jobs", 1)  # one worker per core already; do not oversubscribe the cores
     kwargs = dict(n_points=n_points, parts=parts, use_normals=use_normals, weighting=weighting,
                   method_options=options, random_state=random_state, method=method)
     start = time.perf_counter()
     tasks = [(m, kwargs) for m in models]
-    if jobs == 1 or len(models) == 1:
+    if in_process:
         scores = [_evaluate_task(t) for t in tasks]
     else:
-        with ProcessPoolExecutor(max_workers=min(jobs, len(models))) as pool:
-            scores = list(pool.map(_evaluate_task, tasks))
+        from ..batch import dask_client
+
+        with dask_client(client=client, scheduler=scheduler, workers=min(jobs, len(models))) as engine:
+            scores = engine.gather(engine.map(_evaluate_task, tasks, pure=False))
     settings = dict(kwargs, data=str(data), jobs=jobs, counts=None if counts is None else str(counts),
                     method=getattr(method, "__name__", "decompose") if method is not None else "decompose")
     return BenchmarkResult(models=scores, settings=settings, seconds=time.perf_counter() - start)

@@ -29,8 +29,11 @@ def _shortest_paths(graph: csr_array, sources: np.ndarray, dtype: type) -> np.nd
 
 
 def _n_workers(n_jobs: int | None, n_rows: int) -> int:
-    """Worker processes to use: forked processes on Linux only, and only for big enough jobs."""
-    if n_jobs is None or n_jobs == 1 or sys.platform != "linux":
+    """Worker processes to use: forked processes on Linux only, and only for big enough jobs.
+
+    A daemonic process (a Dask or ``multiprocessing.Pool`` worker) may not have children: serial.
+    """
+    if n_jobs is None or n_jobs == 1 or sys.platform != "linux" or multiprocessing.current_process().daemon:
         return 1
     if "fork" not in multiprocessing.get_all_start_methods():
         return 1
@@ -63,7 +66,8 @@ def geodesic_distances(graph: csr_array, *, dtype: type = np.float32, n_jobs: in
         Precision of the result (float32 halves the memory of the m x m matrix).
     n_jobs : int or None, default=1
         Processes sharing the Dijkstra runs (-1: one per core). Forked worker processes are
-        used on Linux only; elsewhere, and for fewer than 2000 nodes, the work stays serial.
+        used on Linux only; elsewhere, in a daemonic process (a Dask or pool worker) and for
+        fewer than 2000 nodes, the work stays serial.
         The result does not depend on it.
 
     Returns
