@@ -183,7 +183,7 @@ def test_ctrl_c_leaves_no_partial_output_and_resume_finishes(folder, tmp_path):
     rows = _manifest(out)
     assert 5 <= len(rows) < 20
     # No partial file and no staging folder: every file there is a finished output.
-    assert not [p for p in out.rglob("*") if p.name.startswith(".") or ".part" in p.name]
+    assert not [p for p in out.rglob("*") if p.name.startswith(".")]
     done = {Path(r["input"]).stem for r in rows if r["status"] == "done"}
     written = {p.name.removesuffix(".parts.ply") for p in out.rglob("*.parts.ply")}
     assert written >= done and len(written - done) <= 2  # at most one file per worker without its row

@@ -79,8 +79,8 @@ def dask_client(*, client: Any = None, scheduler: str | None = None, workers: in
     if n < 1:
         msg = f"workers must be a positive number, got {workers}"
         raise InvalidInputError(msg)
-    # A worker holds only the task it runs (saturation 1, one thread), and a worker that dies (out
-    # of memory) fails that task at once instead of killing other workers with it in turn.
+    # A worker that dies (out of memory) fails its task at once instead of killing other workers
+    # with it in turn; a worker is given no more tasks than its one thread runs.
     config = {"distributed.scheduler.allowed-failures": 0, "distributed.scheduler.worker-saturation": 1.0}
     with _quiet_dask(), dask.config.set(config):
         cluster = distributed.LocalCluster(n_workers=n, threads_per_worker=1, processes=True,

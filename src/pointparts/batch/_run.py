@@ -303,34 +303,52 @@ def decompose_files(
 
 def _run_jobs(jobs: dict[int, dict[str, Any]], records: list[BatchRecord], book: ManifestLog,
               settled: set[int], **engine: Any) -> None:
-    """Submit the jobs, fill their records as they finish; on interrupt, cancel the rest."""
+    """Run the jobs, one in flight per worker thread; fill their records as they finish.
+
+    Keeping no more tasks in flight than there are threads means a worker holds only the file
+    it works on, so a worker that dies fails that file alone, and the scheduler holds a few
+    tasks however long the batch. On interrupt, the tasks in flight are cancelled.
+    """
     progress, dashboard = engine.pop("progress"), engine.pop("dashboard")
     with dask_client(dashboard=dashboard, **engine) as client, \
             _progress_bar(progress, len(jobs)) as (update, say):
         from distributed import as_completed
 
         token = hashlib.sha1(f"{os.getpid()} {time.time()}".encode()).hexdigest()[:8]
-        futures = {client.submit(_decompose_job, job, key=f"pointparts-batch-{token}-{i}", pure=False): i
-                   for i, job in jobs.items()}
+        waiting = iter(jobs)
+        futures: dict[Any, int] = {}
+
+        def top_up(queue: Any) -> None:
+            width = max(1, sum(client.nthreads().values()))
+            while len(futures) < width and (i := next(waiting, None)) is not None:
+                key = f"pointparts-batch-{token}-{i}"
+                future = client.submit(_decompose_job, jobs[i], key=key, pure=False)
+                futures[future] = i
+                queue.add(future)
+
         counts = {"done": 0, "failed": 0}
+        queue = as_completed()
         try:
-            for future in as_completed(futures):
-                record = records[futures[future]]
+            top_up(queue)
+            for future in queue:
+                i = futures.pop(future)
+                record = records[i]
                 try:
                     outcome = future.result()
                 except Exception as exc:  # the worker died (out of memory?) or was lost
                     why = f"{type(exc).__name__}: {' '.join(str(exc).split())}"
                     outcome = {"status": "failed",
                                "error": f"{record.input}: its worker died or was lost ({why})"}
+                future.release()
                 for key, value in outcome.items():
                     setattr(record, key, value)
-                future.release()
-                settled.add(futures[future])
+                settled.add(i)
                 counts[record.status] += 1
                 book.add(record)
                 if record.status == "failed":
                     say(record.error)
                 update(counts["done"], counts["failed"])
+                top_up(queue)
         except BaseException:
             client.cancel(list(futures))
             raise
