@@ -5,12 +5,13 @@ from __future__ import annotations
 import csv
 import sys
 
+import numpy as np
 import pytest
 
 from pointparts.batch import BatchRecord, find_inputs
 from pointparts.batch._inputs import output_paths
 from pointparts.batch._manifest import read_manifest, write_manifest
-from pointparts.errors import InvalidInputError, MissingDependencyError
+from pointparts.errors import InvalidInputError, MissingDependencyError, PointpartsError
 
 
 def _touch(root, *names):
@@ -111,3 +112,20 @@ def test_without_dask_one_line_names_the_extra(tmp_path, monkeypatch, capsys):
 
     with pytest.raises(MissingDependencyError):
         require_distributed()
+
+
+def test_refusals_before_any_work(tmp_path):
+    pytest.importorskip("distributed", reason="the batch extra (dask.distributed) is not installed")
+    from pointparts.batch import decompose_files
+
+    _touch(tmp_path, "in/a.xyz")
+    out = tmp_path / "out"
+    for kwargs, message in (({"format": None}, "nothing to write"),
+                            ({"format": "doc"}, "cannot write '.doc' files"),
+                            ({"method": "kmeans"}, "method must be one of"),
+                            ({"random_state": np.random.default_rng(0)}, "random_state must be an int")):
+        with pytest.raises(PointpartsError, match=message):
+            decompose_files([tmp_path / "in"], out, **kwargs)
+    with pytest.raises(InvalidInputError, match="no input files"):
+        decompose_files([tmp_path / "in"], out, pattern="*.ply")
+    assert not out.exists()

@@ -233,7 +233,8 @@ def decompose_files(
     ------
     InvalidInputError
         If no input is found, an input is missing, two inputs would write the same outputs,
-        the manifest exists without ``resume`` or ``overwrite``, or an option is invalid.
+        nothing is to be written, the manifest exists without ``resume`` or ``overwrite``, or
+        an option is invalid.
     MissingDependencyError
         Without Dask (``pip install "pointparts[batch]"``), or matplotlib for ``png``.
     KeyboardInterrupt
@@ -246,6 +247,9 @@ def decompose_files(
     out_dir = Path(out_dir)
     if format is not None:
         writer_for(f"points.{format}")
+    elif not (labels or tree or face_labels or png):
+        msg = "nothing to write: give a format for the points, or labels, tree, face_labels or png"
+        raise InvalidInputError(msg)
     if png and importlib.util.find_spec("matplotlib") is None:
         msg = "--png needs matplotlib: pip install pointparts[render]"
         raise MissingDependencyError(msg)
