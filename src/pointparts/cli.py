@@ -197,12 +197,17 @@ def build_parser() -> argparse.ArgumentParser:
                    help="do not give the method the face normals; it estimates them")
     p.add_argument("--weighting", choices=("area", "faces"), default="area",
                    help="measure of a face set in the metrics (default: area)")
-    p.add_argument("--jobs", type=int, default=1, metavar="N", help="worker processes (default: 1)")
+    p.add_argument("--workers", "--jobs", type=int, default=1, metavar="N", dest="jobs",
+                   help="worker processes of a local Dask cluster; 1: in this process (default: 1)")
+    p.add_argument("--scheduler", default=os.environ.get("POINTPARTS_SCHEDULER") or None,
+                   metavar="tcp://HOST:8786", help="run the models on a running Dask scheduler "
+                                                   "(default: $POINTPARTS_SCHEDULER)")
     p.add_argument("--report", type=Path, default=None, metavar="DIR",
                    help="write DIR/models.csv (per model) and DIR/report.md")
     p.add_argument("--overwrite", action="store_true", help="replace existing report files")
     _add_decompose_options(p, parts=False)
     p.set_defaults(func=_run_benchmark)
+    _add_batch_parser(sub)
     return parser
 
 
@@ -299,62 +304,6 @@ def _run_view(args: argparse.Namespace) -> int:
     return 0
 
 
-def _check_outputs(source: Path, outputs: dict[str, Path | None], *, overwrite: bool) -> None:
-    """Refuse, before any work, an output that cannot be written, is given twice or is the input."""
-    from .io import check_output_path, writer_for
-    from .io._atomic import check_folder_writable
-
-    seen: dict[str, str] = {}
-    for key, path in outputs.items():
-        if path is None:
-            continue
-        flag = "-o" if key == "output" else "--" + key.replace("_", "-")
-        check_output_path(path, overwrite=overwrite)
-        if key == "output":
-            writer_for(path)
-        real = os.path.realpath(path)
-        if real in seen:
-            msg = f"{path}: given as both {seen[real]} and {flag}; each output needs its own file"
-            raise InvalidInputError(msg)
-        seen[real] = flag
-        if real == os.path.realpath(source) or (path.exists() and source.exists() and path.samefile(source)):
-            msg = f"{path}: is the input file; {flag} must name another file"
-            raise InvalidInputError(msg)
-        check_folder_writable(path)
-
-
-def _check_can_hold(path: Path, data) -> None:
-    """Write the first points of the result's fields to memory: an output format that cannot hold
-    the input's properties is refused before the work, not after it."""
-    import io as _io
-
-    import numpy as np
-
-    from .io import result_data, writer_for
-    from .io._data import PointCloudData
-    from .result import Decomposition, PartTree
-
-    k = min(data.n_points, 16)
-    head = PointCloudData(points=data.points[:k], normals=None if data.normals is None else data.normals[:k],
-                          colors=None if data.colors is None else data.colors[:k],
-                          attributes={key: v[:k] for key, v in data.attributes.items()}, source=data.source)
-    zeros = np.zeros(k, dtype=np.int64)
-    tree = PartTree(parent=np.array([-1]), depth=np.array([0]), size=np.array([k]),
-                    representative=np.array([0]), weight=np.ones(1), point_node=zeros)
-    result = Decomposition(labels=zeros, tree=tree, membership=None, boundary_mask=np.zeros(k, bool),
-                           base_indices=np.arange(k), patch=zeros, normals=np.tile([0.0, 0.0, 1.0], (k, 1)))
-    buffer = _io.BytesIO()
-    buffer.name = os.fspath(path)
-    try:
-        writer_for(path)(buffer, result_data(head, result))
-    except Exception as exc:  # a writer refusing a property name or type
-        text = str(exc)
-        if text.startswith(f"{path}: "):
-            text = text[len(f"{path}: "):]
-        msg = f"{path}: cannot hold the input's properties: {text}"
-        raise InvalidInputError(msg) from None
-
-
 _MAX_SEED = 2**32 - 1
 _MAX_SIDE = 8192
 
@@ -382,50 +331,18 @@ def _decompose_file(args: argparse.Namespace, source: Path, outputs: dict[str, P
                     overwrite: bool) -> tuple:
     """Read ``source``, decompose it, write the requested outputs; return (data, result).
 
-    Every output is checked before the reading and the work; run inside
+    Every option and output is checked before the reading and the work; run inside
     :func:`~pointparts.io._atomic.output_transaction` (as :func:`main` does), the outputs appear
     together at the end or not at all.
     """
-    from .io import (
-        MESH_OUTPUTS,
-        check_output_path,
-        read_points,
-        write_face_labels,
-        write_labels,
-        write_result_points,
-        write_tree,
-    )
+    from ._file import decompose_file
 
     _check_numbers(args)
-    _check_outputs(source, outputs, overwrite=overwrite)
     method_kwargs = _method_kwargs(args)  # every option checked before the reading
-    data = read_points(source, sample=getattr(args, "sample", 50000),
-                       vertices=getattr(args, "vertices", False), random_state=args.seed)
-    output = outputs.get("output")
-    mesh_out = output is not None and data.faces is not None and output.suffix.lower() in MESH_OUTPUTS
-    if mesh_out and output.suffix.lower() == ".obj":
-        check_output_path(output.with_suffix(".mtl"), overwrite=overwrite)
-    if outputs.get("face_labels") is not None and data.faces is None:
-        msg = f"{source}: --face-labels needs a mesh input (.off, .obj, .stl or a PLY with faces)"
-        raise InvalidInputError(msg)
-    n_parts = method_kwargs.get("n_parts")
-    if n_parts is not None and n_parts > data.n_points:
-        msg = f"{source}: --parts {n_parts} asks for more parts than the {data.n_points} points it has"
-        raise InvalidInputError(msg)
-    if output is not None and not mesh_out:
-        _check_can_hold(output, data)
-    from ._decompose import decompose
-
-    normals = None if getattr(args, "no_normals", False) else data.normals
-    result = decompose(data.points, normals, colors=data.colors, progress=not args.quiet, **method_kwargs)
-    if output is not None:
-        write_result_points(output, data, result, overwrite=overwrite)
-    if outputs.get("labels") is not None:
-        write_labels(outputs["labels"], result.labels, overwrite=overwrite)
-    if outputs.get("tree") is not None:
-        write_tree(outputs["tree"], result.tree, overwrite=overwrite)
-    if outputs.get("face_labels") is not None:
-        write_face_labels(outputs["face_labels"], data, result.labels, overwrite=overwrite)
+    data, result, _ = decompose_file(source, outputs, sample=getattr(args, "sample", 50000),
+                                     vertices=getattr(args, "vertices", False), overwrite=overwrite,
+                                     use_normals=not getattr(args, "no_normals", False),
+                                     progress=not args.quiet, **method_kwargs)
     return data, result
 
 
@@ -490,13 +407,83 @@ def _run_benchmark(args: argparse.Namespace) -> int:
                 raise FileExistsError(msg)
     result = run_benchmark(args.data, ids=args.ids, n_points=args.points, parts=args.parts,
                            use_normals=not args.no_normals, weighting=args.weighting, counts=args.counts,
-                           method_options=options, random_state=seed, jobs=args.jobs)
+                           method_options=options, random_state=seed, jobs=args.jobs,
+                           scheduler=args.scheduler)
     Console().print(result.summary_table())
     print(f"benchmark: mean Rand Index error {result.mean()['ri']:.3f} (human vs human "
           f"{result.mean('human')['ri']:.3f}) over {len(result.models)} models, {result.seconds:.1f} s")
     if args.report is not None:
         paths = result.write_report(args.report, overwrite=args.overwrite)
         print(f"benchmark: wrote {', '.join(str(p) for p in paths)}")
+    return 0
+
+
+def _add_batch_parser(sub: argparse._SubParsersAction) -> None:
+    """The ``batch`` subcommand: many files on Dask workers (pointparts.batch)."""
+    from .io import available_formats
+
+    writable = sorted(ext[1:] for ext, info in available_formats().items() if info["write"])
+    p = sub.add_parser("batch", help="decompose many files on Dask workers, on this machine or a cluster")
+    p.add_argument("inputs", nargs="+", type=Path, metavar="INPUT",
+                   help="files, folders (see --glob) or lists of paths (one per line, or a CSV with an "
+                        "'input' column such as a pointparts-batch.csv)")
+    p.add_argument("-o", "--output-dir", type=Path, required=True, metavar="OUTDIR",
+                   help="outputs mirror the input tree here; the manifest is OUTDIR/pointparts-batch.csv")
+    p.add_argument("--glob", default="**/*", metavar="PATTERN",
+                   help="files of a folder, e.g. '**/*.ply' (** recurses; default: every readable file)")
+    p.add_argument("--format", choices=(*writable, "none"), default="ply",
+                   help="format of NAME.parts.FORMAT, the points with labels, levels and colours; "
+                        "none: do not write it (default: ply)")
+    p.add_argument("--labels", action="store_true", help="also write NAME.labels.txt, one label per point")
+    p.add_argument("--tree", action="store_true", help="also write NAME.tree.json, the part tree")
+    p.add_argument("--face-labels", action="store_true",
+                   help="also write NAME.face-labels.txt, one label per face (mesh inputs)")
+    p.add_argument("--png", action="store_true", help="also write NAME.png, a picture of the levels")
+    p.add_argument("--resume", action="store_true",
+                   help="keep the files an earlier run finished (same input size, time and options); "
+                        "redo the rest")
+    p.add_argument("--overwrite", action="store_true", help="replace existing outputs and manifest")
+    g = p.add_argument_group("engine (Dask)")
+    g.add_argument("--scheduler", default=os.environ.get("POINTPARTS_SCHEDULER") or None,
+                   metavar="tcp://HOST:8786",
+                   help="a running Dask scheduler (default: $POINTPARTS_SCHEDULER, else a local cluster)")
+    g.add_argument("--workers", type=int, default=None, metavar="N",
+                   help="worker processes of the local cluster (default: one per core)")
+    g.add_argument("--memory-limit", default="auto", metavar="SIZE",
+                   help="memory of each local worker, e.g. 4GiB; past it the worker is restarted and its "
+                        "file fails (default: auto, the memory shared equally)")
+    g.add_argument("-q", "--quiet", action="store_true", default=argparse.SUPPRESS, help="no progress bar")
+    g.add_argument("-v", "--verbose", action="store_true", default=argparse.SUPPRESS,
+                   help="detailed log, with the address of the Dask dashboard")
+    g = p.add_argument_group("input")
+    g.add_argument("--sample", type=int, default=50000, metavar="N",
+                   help="points sampled on the surface of a mesh input (default: 50000)")
+    g.add_argument("--vertices", action="store_true",
+                   help="use a mesh's vertices (area-weighted normals) instead of sampling its surface")
+    _add_decompose_options(p)
+    p.set_defaults(func=_run_batch)
+
+
+def _run_batch(args: argparse.Namespace) -> int:
+    from .batch import MANIFEST_NAME, decompose_files
+
+    start = time.perf_counter()
+    records = decompose_files(
+        args.inputs, args.output_dir, scheduler=args.scheduler, workers=args.workers,
+        memory_limit=args.memory_limit, pattern=args.glob,
+        format=None if args.format == "none" else args.format, labels=args.labels, tree=args.tree,
+        face_labels=args.face_labels, png=args.png, sample=args.sample, vertices=args.vertices,
+        overwrite=args.overwrite, resume=args.resume, progress=not args.quiet,
+        dashboard=args.verbose, **_method_kwargs(args))
+    seconds = time.perf_counter() - start
+    count = {s: sum(r.status == s for r in records) for s in ("done", "skipped", "failed")}
+    manifest = args.output_dir / MANIFEST_NAME
+    print(f"batch: {count['done']} done, {count['skipped']} skipped, {count['failed']} failed of "
+          f"{len(records)} files in {seconds:.1f} s -> {manifest}")
+    if count["failed"]:
+        print(f"pointparts: error: {count['failed']} of {len(records)} files failed (see {manifest})",
+              file=sys.stderr)
+        return 1
     return 0
 
 

@@ -1,0 +1,162 @@
+"""One file: read it, decompose it, write the requested outputs (``pointparts decompose`` and batch).
+
+Every output is checked before the reading and the work: its folder, that it is not there
+(unless ``overwrite``), not given twice, not the input, and that its format can hold the
+input's properties; run inside :func:`pointparts.io._atomic.output_transaction`, the outputs of
+a run appear together at its end or not at all.
+"""
+
+from __future__ import annotations
+
+import os
+import time
+from pathlib import Path
+from typing import Any
+
+from .errors import InvalidInputError
+
+__all__ = ["decompose_file"]
+
+
+def decompose_file(source: str | Path, outputs: dict[str, Path | None], *, sample: int = 50000,
+                   vertices: bool = False, overwrite: bool = False, use_normals: bool = True,
+                   progress: bool = False, **options: Any) -> tuple:
+    """Read ``source``, decompose it and write the outputs asked for.
+
+    Parameters
+    ----------
+    source : path
+        Point cloud or mesh (any format :func:`pointparts.io.read_points` reads).
+    outputs : dict
+        ``{"output", "labels", "tree", "face_labels"} -> path or None``; other keys are
+        checked but not written here (pictures). ``output`` on a mesh input with a mesh suffix
+        (.ply, .obj, .off) is the labelled mesh.
+    sample, vertices : int, bool
+        How a mesh input becomes points (see :func:`pointparts.io.read_points`).
+    overwrite : bool, default=False
+        Replace existing outputs.
+    use_normals : bool, default=True
+        Give the method the file's normals (False: it estimates them, ``--no-normals``).
+    progress : bool, default=False
+        Show the stages on stderr.
+    **options
+        Keywords of :func:`pointparts.decompose`; ``random_state`` also seeds a mesh's sampling.
+
+    Returns
+    -------
+    (PointCloudData, Decomposition, float)
+        What was read, the decomposition and the seconds spent reading and decomposing.
+
+    Raises
+    ------
+    InvalidInputError, FileFormatError
+        For an unusable input or output (the message names the file).
+
+    Examples
+    --------
+    >>> import tempfile, pathlib, numpy as np
+    >>> from pointparts.datasets import dumbbell
+    >>> folder = pathlib.Path(tempfile.mkdtemp())
+    >>> shape = dumbbell(500, random_state=0)
+    >>> np.savetxt(folder / "d.xyz", np.column_stack([shape.points, shape.normals]))
+    >>> data, result, _ = decompose_file(folder / "d.xyz", {"labels": folder / "d.txt"})
+    >>> len(np.loadtxt(folder / "d.txt")) == len(data.points) == 500
+    True
+    """
+    from .io import (
+        MESH_OUTPUTS,
+        check_output_path,
+        read_points,
+        write_face_labels,
+        write_labels,
+        write_result_points,
+        write_tree,
+    )
+
+    source = Path(source)
+    _check_outputs(source, outputs, overwrite=overwrite)
+    start = time.perf_counter()
+    data = read_points(source, sample=sample, vertices=vertices, random_state=options.get("random_state", 0))
+    output = outputs.get("output")
+    mesh_out = output is not None and data.faces is not None and output.suffix.lower() in MESH_OUTPUTS
+    if mesh_out and output.suffix.lower() == ".obj":
+        check_output_path(output.with_suffix(".mtl"), overwrite=overwrite)
+    if outputs.get("face_labels") is not None and data.faces is None:
+        msg = f"{source}: --face-labels needs a mesh input (.off, .obj, .stl or a PLY with faces)"
+        raise InvalidInputError(msg)
+    n_parts = options.get("n_parts")
+    if n_parts is not None and n_parts > data.n_points:
+        msg = f"{source}: --parts {n_parts} asks for more parts than the {data.n_points} points it has"
+        raise InvalidInputError(msg)
+    if output is not None and not mesh_out:
+        _check_can_hold(output, data)
+    from ._decompose import decompose
+
+    normals = data.normals if use_normals else None
+    result = decompose(data.points, normals, colors=data.colors, progress=progress, **options)
+    seconds = time.perf_counter() - start
+    if output is not None:
+        write_result_points(output, data, result, overwrite=overwrite)
+    if outputs.get("labels") is not None:
+        write_labels(outputs["labels"], result.labels, overwrite=overwrite)
+    if outputs.get("tree") is not None:
+        write_tree(outputs["tree"], result.tree, overwrite=overwrite)
+    if outputs.get("face_labels") is not None:
+        write_face_labels(outputs["face_labels"], data, result.labels, overwrite=overwrite)
+    return data, result, seconds
+
+
+def _check_outputs(source: Path, outputs: dict[str, Path | None], *, overwrite: bool) -> None:
+    """Refuse, before any work, an output that cannot be written, is given twice or is the input."""
+    from .io import check_output_path, writer_for
+    from .io._atomic import check_folder_writable
+
+    seen: dict[str, str] = {}
+    for key, path in outputs.items():
+        if path is None:
+            continue
+        flag = "-o" if key == "output" else "--" + key.replace("_", "-")
+        check_output_path(path, overwrite=overwrite)
+        if key == "output":
+            writer_for(path)
+        real = os.path.realpath(path)
+        if real in seen:
+            msg = f"{path}: given as both {seen[real]} and {flag}; each output needs its own file"
+            raise InvalidInputError(msg)
+        seen[real] = flag
+        if real == os.path.realpath(source) or (path.exists() and source.exists() and path.samefile(source)):
+            msg = f"{path}: is the input file; {flag} must name another file"
+            raise InvalidInputError(msg)
+        check_folder_writable(path)
+
+
+def _check_can_hold(path: Path, data) -> None:
+    """Write the first points of the result's fields to memory: an output format that cannot hold
+    the input's properties is refused before the work, not after it."""
+    import io as _io
+
+    import numpy as np
+
+    from .io import result_data, writer_for
+    from .io._data import PointCloudData
+    from .result import Decomposition, PartTree
+
+    k = min(data.n_points, 16)
+    head = PointCloudData(points=data.points[:k], normals=None if data.normals is None else data.normals[:k],
+                          colors=None if data.colors is None else data.colors[:k],
+                          attributes={key: v[:k] for key, v in data.attributes.items()}, source=data.source)
+    zeros = np.zeros(k, dtype=np.int64)
+    tree = PartTree(parent=np.array([-1]), depth=np.array([0]), size=np.array([k]),
+                    representative=np.array([0]), weight=np.ones(1), point_node=zeros)
+    result = Decomposition(labels=zeros, tree=tree, membership=None, boundary_mask=np.zeros(k, bool),
+                           base_indices=np.arange(k), patch=zeros, normals=np.tile([0.0, 0.0, 1.0], (k, 1)))
+    buffer = _io.BytesIO()
+    buffer.name = os.fspath(path)
+    try:
+        writer_for(path)(buffer, result_data(head, result))
+    except Exception as exc:  # a writer refusing a property name or type
+        text = str(exc)
+        if text.startswith(f"{path}: "):
+            text = text[len(f"{path}: "):]
+        msg = f"{path}: cannot hold the input's properties: {text}"
+        raise InvalidInputError(msg) from None
