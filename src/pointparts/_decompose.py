@@ -31,16 +31,23 @@ from ._validation import (
     unit_frame,
 )
 from .errors import InvalidInputError, NotClosedError, NotFittedError, PointpartsWarning
-from .normals import estimate_normals
+from .convexity.carving import per_point_viewpoints
+from .normals import estimate_normals, orient_normals
 from .normals import smooth_normals as _smooth_normals
 from .result import Decomposition
 
-__all__ = ["MIN_POINTS", "PartDecomposer", "decompose"]
+__all__ = ["MIN_POINTS", "NORMALS_POLICIES", "PartDecomposer", "decompose"]
+
+NORMALS_POLICIES = ("auto", "use", "orient", "ignore")
+"""What decompose() does with given normals (see its ``normals_policy``)."""
+
+_MAX_INCONSISTENT = 0.03
+"""Given normals of which more disagree in sign with their spanning-tree orientation are re-oriented."""
 
 log = logging.getLogger(__name__)
 
-_COMMON = ("n_parts", "max_depth", "boundary", "smooth_normals", "fallback", "random_state", "n_jobs",
-           "progress")
+_COMMON = ("n_parts", "max_depth", "boundary", "smooth_normals", "normals_policy", "fallback", "random_state",
+           "n_jobs", "progress")
 """Keywords of decompose() besides the points, normals and method: read by every method."""
 
 
@@ -75,12 +82,14 @@ def _stages(enabled: bool) -> Iterator[Callable[[str], Any]]:
 def decompose(
     points: Any,
     normals: Any = None,
+    viewpoint: Any = None,
     *,
     method: str | MethodOptions = "convexity",
     n_parts: int | None = None,
     max_depth: int | None = None,
     boundary: str = "mincut",
     smooth_normals: bool = False,
+    normals_policy: str = "auto",
     fallback: str | MethodOptions | None = "fuzzy",
     random_state: int | np.random.Generator | None = 0,
     n_jobs: int | None = -1,
@@ -95,6 +104,13 @@ def decompose(
         Point positions (any float dtype); n >= 10.
     normals : (n, 3) array-like, optional
         Outward normals; estimated from the points (PCA, oriented by a spanning tree) when omitted.
+        Signs that are not consistent (PCL or Open3D normals: arbitrary, or facing a sensor)
+        are handled by ``normals_policy``.
+    viewpoint : (3,) or (n, 3) array-like, optional
+        Where the sensor stood: one position for the cloud, or one per point (a cloud merged
+        from several scans). A cloud that encloses no volume (a scan from one side) is carved
+        along the rays from its viewpoints; without them, one viewpoint is estimated from the
+        points (``convexity.carving.estimate_viewpoint``).
     method : {"convexity", "fuzzy"} or options object, default="convexity"
         A registered method by name, with its default options, or its options object
         (``ConvexityOptions(tau=0.8)``, ``FuzzyOptions(delta=0.1)``). "convexity": parts by
@@ -110,6 +126,10 @@ def decompose(
     smooth_normals : bool, default=False
         With given normals, use the PCA normals of the cloud instead, signed like the given
         ones (smooths a coarse mesh's facet normals; see ``normals.smooth_normals``).
+    normals_policy : {"auto", "use", "orient", "ignore"}, default="auto"
+        Given normals: "use" them as they are; "orient" their signs by a spanning tree
+        (``normals.orient_normals``); "ignore" them and estimate normals; "auto": use them when
+        their signs are consistent, orient them otherwise (logged at -v).
     fallback : method name, options object or None, default="fuzzy"
         The method to run when ``method`` does not apply (the convexity method on a cloud that
         encloses no volume), with a warning; None raises :class:`NotClosedError` instead.
@@ -173,10 +193,18 @@ def decompose(
     if check_int(n_jobs, name="n_jobs", allow_none=True) == 0:
         msg = "n_jobs must be a positive number of processes, -1 (all cores) or None, got 0"
         raise InvalidInputError(msg)
-    common = dict(n_parts=n_parts, max_depth=max_depth, boundary=boundary, rng=rng, n_jobs=n_jobs)
-    local, _, _ = unit_frame(points)
+    normals_policy = check_option(normals_policy, NORMALS_POLICIES, name="normals_policy")
+    local, centre, scale = unit_frame(points)
+    views = per_point_viewpoints(viewpoint, len(points))
+    common = dict(n_parts=n_parts, max_depth=max_depth, boundary=boundary, rng=rng, n_jobs=n_jobs,
+                  viewpoint=None if views is None else (views - centre) / scale)
 
     with _stages(progress) as stage:
+        if normals is not None and normals_policy != "use":
+            with stage("checking normals"):
+                normals, normals_used = _apply_normals_policy(local, normals, normals_policy)
+        else:
+            normals_used = "use" if normals_given else "estimated"
         if normals is None:
             with stage("estimating normals"):
                 normals = estimate_normals(local)
@@ -195,9 +223,34 @@ def decompose(
             result = METHODS[ran.method].run(local, normals, ran, stage=stage, **common)
     params = {**result.params, "n_parts": n_parts, "max_depth": max_depth, "boundary": boundary,
               "smooth_normals": bool(smooth_normals), "normals_given": normals_given,
+              "normals_policy": normals_policy, "normals_used": normals_used, "viewpoint_given": views is not None,
               "random_state": random_state if isinstance(random_state, (int, type(None))) else "Generator",
               "method": ran.method, "fell_back_from": fell_back_from}
     return replace(result, params=params, options=ran)
+
+
+def _apply_normals_policy(points: np.ndarray, normals: np.ndarray,
+                          policy: str) -> tuple[np.ndarray | None, str]:
+    """Given normals after ``policy`` ("auto", "orient" or "ignore"), and what was done with them.
+
+    None stands for normals to estimate; what was done is "use", "orient" or "estimated".
+    """
+    if policy == "ignore":
+        log.info("normals: given normals ignored (normals_policy='ignore'); estimating them")
+        return None, "estimated"
+    oriented = orient_normals(points, normals)
+    if policy == "orient":
+        log.info("normals: given normals re-oriented by a spanning tree (normals_policy='orient')")
+        return oriented, "orient"
+    flipped = float(np.mean(np.einsum("ij,ij->i", oriented, normals) < 0))
+    inconsistent = min(flipped, 1.0 - flipped)
+    if inconsistent > _MAX_INCONSISTENT:
+        log.info("normals: %.0f%% of the given normals disagree in sign with a consistent orientation "
+                 "(arbitrary, or facing a sensor): re-oriented by a spanning tree", 100 * inconsistent)
+        return oriented, "orient"
+    log.info("normals: the given normals are consistently oriented (%.1f%% disagree): used as given",
+             100 * inconsistent)
+    return normals, "use"
 
 
 def _apply_deprecated(keywords: dict[str, Any], options: MethodOptions,

@@ -224,8 +224,9 @@ class Method:
     name : str
     options : type[MethodOptions]
     run : callable
-        ``run(points, normals, options, *, n_parts, max_depth, boundary, rng, n_jobs, stage)``
-        on valid input in the unit frame (points (n, 3), unit normals (n, 3)); returns a
+        ``run(points, normals, options, *, n_parts, max_depth, boundary, rng, n_jobs, stage,
+        viewpoint)`` on valid input in the unit frame (points (n, 3), unit normals (n, 3), the
+        sensor position of every point (n, 3) or None); returns a
         ``Decomposition`` or raises ``NotClosedError`` when the method does not apply.
     summary : str
         One line for ``--help``.

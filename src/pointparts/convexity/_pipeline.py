@@ -31,6 +31,7 @@ from ..graph.geodesic import geodesic_distances
 from ..graph.neighborhood import knn_graph, symmetrize
 from ..result import Decomposition, PartTree, relabel_sequential, subtree_sizes
 from ..sampling import random_subset
+from .carving import carved_grid, estimate_viewpoint, hidden_from, orient_towards
 from .inside import OccupancyGrid, occupancy_grid
 from .merge import MergeRule, MergeTree, limit_depth, members, merge_pieces, over_segment, tree_from_merges
 from .visibility import farthest_point_samples, visibility_matrix
@@ -44,6 +45,9 @@ _GRAPH_NEIGHBOURS = 8
 
 _BAND_NEIGHBOURS = 32
 """Neighbours per point that decide whether it lies on a boundary between parts."""
+
+_MAX_HIDDEN = 0.1
+"""An open cloud with more of its points hidden from its estimated viewpoint is not one view."""
 
 
 @dataclass(frozen=True)
@@ -169,19 +173,21 @@ def convexity_decomposition(
 
 def run(points: np.ndarray, normals: np.ndarray, options: ConvexityOptions, *, n_parts: int | None,
         max_depth: int | None, boundary: str, rng: np.random.Generator, n_jobs: int | None = None,
-        stage: Callable[[str], Any] | None = None) -> Decomposition:
-    """The method on valid input in the unit frame (the registry's entry; see :class:`pointparts.Method`)."""
+        stage: Callable[[str], Any] | None = None, viewpoint: np.ndarray | None = None) -> Decomposition:
+    """The method on valid input in the unit frame (the registry's entry; see :class:`pointparts.Method`).
+
+    ``viewpoint`` (n, 3), the sensor position of every point, or None: a cloud that encloses
+    no volume is carved along its sensor rays (:mod:`.carving`), from these viewpoints or
+    from one estimated.
+    """
     stage = stage or (lambda name: nullcontext())
     all_points, all_normals, keep = points, normals, None
     if len(points) > options.max_points:
         keep = random_subset(points, options.max_points, rng)
         points, normals = points[keep], normals[keep]
+        viewpoint = None if viewpoint is None else viewpoint[keep]
     with stage("occupancy grid"):
-        grid = occupancy_grid(points, normals, resolution=options.resolution, random_state=rng)
-    if not grid.closed:
-        msg = (f"the cloud does not enclose a volume (not closed, or normals not oriented; grid ambiguity "
-               f"{grid.ambiguity:.2f}), so convexity is undefined")
-        raise NotClosedError(msg)
+        grid, normals, occupancy = _occupancy(points, normals, viewpoint, options, rng)
     with stage("lines of sight"):
         samples = _Samples.build(points, normals, grid, options)
     with stage("pieces and merges"):
@@ -190,11 +196,46 @@ def run(points: np.ndarray, normals: np.ndarray, options: ConvexityOptions, *, n
     with stage("labels of every point"):
         result = _label_points(points, normals, samples, pieces, merge, tree_nodes, boundary, options)
     params = {**asdict(options), "n_parts": n_parts, "boundary": boundary, "n_auto": int(merge.n_auto),
-              "grid_ambiguity": float(grid.ambiguity)}
+              "grid_ambiguity": float(grid.ambiguity), "occupancy": occupancy}
     result = Decomposition(labels=result.labels, tree=result.tree, membership=result.membership,
                            boundary_mask=result.boundary_mask, base_indices=result.base_indices,
                            patch=result.patch, normals=result.normals, params=params)
     return result if keep is None else result.carried_to(all_points, all_normals, keep)
+
+
+def _occupancy(points: np.ndarray, normals: np.ndarray, viewpoint: np.ndarray | None, options: ConvexityOptions,
+               rng: np.random.Generator) -> tuple[OccupancyGrid, np.ndarray, str]:
+    """The occupancy grid, the normals to use with it, and how it was made.
+
+    A single view (almost no point hidden from its viewpoint, given or estimated) is carved
+    along its rays, with its normals facing the sensor. Anything else gets the winding-number
+    grid; when that finds no closed surface, the cloud is carved from its given viewpoints.
+    """
+    if viewpoint is None:
+        estimate, hidden = estimate_viewpoint(points)
+        single, source = np.broadcast_to(estimate, points.shape), "carved from an estimated viewpoint"
+    else:
+        views = np.unique(viewpoint, axis=0)
+        hidden = hidden_from(points, views[0]) if len(views) == 1 else 1.0
+        single, source = viewpoint, "carved from the given viewpoint"
+    if hidden <= _MAX_HIDDEN:
+        log.info("convexity: a single view (%.1f%% of the points hidden from %s at %s in the unit frame): "
+                 "occupancy carved along its rays", 100 * hidden, "the estimated viewpoint"
+                 if viewpoint is None else "its viewpoint", np.round(single[0], 2).tolist())
+        grid = carved_grid(points, single, resolution=options.resolution, random_state=rng)
+        return grid, orient_towards(points, normals, single), source
+    grid = occupancy_grid(points, normals, resolution=options.resolution, random_state=rng)
+    if grid.closed:
+        return grid, normals, "winding number"
+    if viewpoint is None:
+        msg = (f"the cloud does not enclose a volume (grid ambiguity {grid.ambiguity:.2f}: not closed, or "
+               f"normals not oriented) and is not a single view ({hidden:.0%} of the points hidden from "
+               f"the best viewpoint found), so convexity is undefined without its viewpoints")
+        raise NotClosedError(msg)
+    log.info("convexity: the cloud encloses no volume; occupancy carved from its %d viewpoints",
+             len(np.unique(viewpoint, axis=0)))
+    grid = carved_grid(points, viewpoint, resolution=options.resolution, random_state=rng)
+    return grid, orient_towards(points, normals, viewpoint), "carved from the given viewpoints"
 
 
 @dataclass(frozen=True)

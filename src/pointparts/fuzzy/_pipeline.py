@@ -143,8 +143,11 @@ def fuzzy_decomposition(
 
 def run(points: np.ndarray, normals: np.ndarray, options: FuzzyOptions, *, n_parts: int | None,
         max_depth: int | None, boundary: str, rng: np.random.Generator, n_jobs: int | None = -1,
-        stage: Callable[[str], Any] | None = None) -> Decomposition:
-    """The method on valid input in the unit frame (the registry's entry; see :class:`pointparts.Method`)."""
+        stage: Callable[[str], Any] | None = None, viewpoint: np.ndarray | None = None) -> Decomposition:
+    """The method on valid input in the unit frame (the registry's entry; see :class:`pointparts.Method`).
+
+    ``viewpoint`` is not read: the fuzzy method needs no inside.
+    """
     stage = stage or (lambda name: nullcontext())
     with stage("simplifying"):
         base = simplify(points, n_base=options.base_size)

@@ -1,0 +1,321 @@
+"""Occupancy of an open cloud (a scan from one side or a few): free space carved along the sensor's rays.
+
+A single-view scan encloses no volume, so the winding number of :mod:`.inside` cannot split
+space. What a scanner does know is where it looked: the segment from its viewpoint to every
+point it measured is empty, and so is every ray that hit nothing. What lies behind the
+measured surface is unknown and may be solid. As depth fusion does (space carving, the free
+part of a TSDF), a cell is *free* when some view saw through it, and *occupied* otherwise:
+
+- each view's depth image is a z-buffer of the whole cloud seen from its viewpoint
+  (perspective, pixels about two sampling spacings wide, small holes closed);
+- a cell is free in a view when it projects outside the object's silhouette, lies between
+  the viewpoint and the depth of its pixel, or lies behind the viewpoint;
+- with several views, the free space is the union of theirs;
+- the cells near the samples (the shell, as in :func:`.inside.occupancy_grid`) stay occupied.
+
+Lines of sight through the result are then defined on a partial scan: two visible points see
+each other when the segment between them stays behind the seen surface. Viewpoints come from
+the data (the PCD ``VIEWPOINT`` field, ``--viewpoint``, ``decompose(viewpoint=...)``) or from
+:func:`estimate_viewpoint`. Written here because no library we depend on carves a grid from
+a point cloud's depth images (Open3D's TSDF needs depth images and intrinsics, not points).
+"""
+
+from __future__ import annotations
+
+import numpy as np
+from scipy import ndimage
+from scipy.cluster.vq import kmeans2
+from scipy.spatial import cKDTree
+
+from .._validation import check_int, check_points
+from ..errors import InvalidInputError
+from ..sampling import random_subset
+from .inside import OccupancyGrid, point_areas
+
+__all__ = ["carved_grid", "estimate_viewpoint", "hidden_from", "orient_towards", "per_point_viewpoints"]
+
+_PAD = 2
+"""Free cells around the bounding box beyond the shell (as in :mod:`.inside`)."""
+
+_MAX_VIEWS = 16
+"""Distinct viewpoints carved one by one; more (one per point, say) are clustered to this many."""
+
+_PIXEL = 2.0
+"""Depth-image pixels are this many sampling spacings wide at the object's depth."""
+
+_DIRECTIONS = 64
+"""Candidate view directions of :func:`estimate_viewpoint` (a Fibonacci half-sphere)."""
+
+_ESTIMATE_POINTS = 3000
+"""Points of the subset :func:`estimate_viewpoint` tests directions on."""
+
+_DISTANCE = 2.5
+"""An estimated viewpoint stands this many bounding-box diagonals from the centroid."""
+
+
+def per_point_viewpoints(viewpoint: np.ndarray | None, n: int) -> np.ndarray | None:
+    """Viewpoints as an (n, 3) array: one per cloud (3,) or (v, 3) with v != n is not per point.
+
+    Parameters
+    ----------
+    viewpoint : (3,), (1, 3) or (n, 3) float64, or None
+    n : int
+        Number of points.
+
+    Returns
+    -------
+    (n, 3) float64 or None
+
+    Examples
+    --------
+    >>> per_point_viewpoints(np.array([0.0, 0, 5]), 2).tolist()
+    [[0.0, 0.0, 5.0], [0.0, 0.0, 5.0]]
+    """
+    if viewpoint is None:
+        return None
+    vp = np.asarray(viewpoint, dtype=np.float64)
+    if vp.ndim == 1:
+        vp = vp[None, :]
+    if vp.ndim != 2 or vp.shape[1] != 3 or len(vp) not in (1, n) or not np.isfinite(vp).all():
+        msg = f"viewpoint must be finite, of shape (3,) or (n, 3) = ({n}, 3), got shape {vp.shape}"
+        raise InvalidInputError(msg)
+    return np.broadcast_to(vp, (n, 3)).copy()
+
+
+def orient_towards(points: np.ndarray, normals: np.ndarray, viewpoints: np.ndarray) -> np.ndarray:
+    """Normals (n, 3) signed to face their point's viewpoint (n, 3): a seen surface faces its sensor.
+
+    Examples
+    --------
+    >>> orient_towards(np.zeros((1, 3)), np.array([[0.0, 0, 1]]), np.array([[0.0, 0, -4]])).tolist()
+    [[-0.0, -0.0, -1.0]]
+    """
+    sign = np.sign(np.einsum("ij,ij->i", normals, viewpoints - points))
+    sign[sign == 0] = 1.0
+    return normals * sign[:, None]
+
+
+def _fibonacci_half_sphere(m: int) -> np.ndarray:
+    """(m, 3) unit directions spread evenly over the half-sphere z >= 0."""
+    k = np.arange(m) + 0.5
+    z = 1.0 - k / m
+    phi = np.pi * (1 + 5**0.5) * k
+    r = np.sqrt(1.0 - z**2)
+    return np.column_stack([r * np.cos(phi), r * np.sin(phi), z])
+
+
+def _frame(direction: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Two unit vectors completing ``direction`` to an orthonormal frame."""
+    helper = np.array([1.0, 0, 0]) if abs(direction[0]) < 0.9 else np.array([0, 1.0, 0])
+    u = np.cross(direction, helper)
+    u /= np.linalg.norm(u)
+    return u, np.cross(direction, u)
+
+
+def _hidden_share(points: np.ndarray, direction: np.ndarray, pixel: float, tolerance: float) -> float:
+    """Share of points behind another point of their pixel, seen orthographically along ``direction``."""
+    u, w = _frame(direction)
+    ij = np.floor(np.column_stack([points @ u, points @ w]) / pixel).astype(np.int64)
+    ij -= ij.min(axis=0)
+    key = ij[:, 0] * (int(ij[:, 1].max()) + 1) + ij[:, 1]
+    depth = points @ direction
+    order = np.lexsort((depth, key))
+    first = np.r_[True, key[order][1:] != key[order][:-1]]
+    nearest = depth[order][np.maximum.accumulate(np.where(first, np.arange(len(order)), 0))]
+    # A point deeper than its pixel's nearest by more than the tolerance is a second surface, hidden.
+    return float(np.mean(depth[order] - nearest > tolerance))
+
+
+def estimate_viewpoint(points: np.ndarray) -> tuple[np.ndarray, float]:
+    """Where a single-view scan was taken from, guessed from the points alone.
+
+    A scan is a depth image: seen from its sensor, no point hides behind another. Among 64
+    directions of a half-sphere, the one along which the fewest points share a pixel with a
+    nearer point (orthographic z-buffer, pixels two spacings wide) is the view axis. The side
+    is the one the surface bulges towards: seen from its sensor, an object's rim lies deeper
+    than its middle. The viewpoint is put 2.5 bounding-box diagonals away on that side.
+
+    Parameters
+    ----------
+    points : (n, 3) float64
+
+    Returns
+    -------
+    viewpoint : (3,) float64
+    hidden : float
+        Share of the points hidden from the chosen direction: near 0 for one view; a cloud
+        merged from several sides (or closed) hides many whatever the direction.
+
+    Notes
+    -----
+    A wrong side (a bowl seen from inside, a concave facade) carves the space behind the
+    surface and keeps the space before it: convex and concave swap, so the parts come out cut
+    along ridges instead of creases. A wrong axis leaves parts of the surface hidden, whose
+    rays are then carved through the object. Give the viewpoint when it is known.
+
+    Examples
+    --------
+    >>> g = np.stack(np.meshgrid(np.linspace(-1, 1, 40), np.linspace(-1, 1, 40)), -1).reshape(-1, 2)
+    >>> dome = np.column_stack([g, -0.4 * (g**2).sum(axis=1)])  # bulges towards +z
+    >>> vp, hidden = estimate_viewpoint(dome)
+    >>> bool(vp[2] > 3 * abs(vp[:2]).max()), hidden < 0.05
+    (True, True)
+    """
+    points = check_points(points, min_points=4)
+    # The test needs the shape, not every point: a subset, with its own (wider) spacing.
+    subset = points[random_subset(points, _ESTIMATE_POINTS, np.random.default_rng(0))]
+    nn, _ = cKDTree(subset).query(subset, k=2)
+    spacing = float(np.median(nn[:, 1])) or 1e-12
+    pixel = _PIXEL * spacing
+    tolerance = 4.0 * spacing
+    centred = subset - points.mean(axis=0)
+    candidates = _fibonacci_half_sphere(_DIRECTIONS)
+    shares = np.array([_hidden_share(centred, d, pixel, tolerance) for d in candidates])
+    best = int(np.argmin(shares))
+    direction = candidates[best]  # looking along +direction, the sensor stands at -direction
+    u, w = _frame(direction)
+    radial = np.hypot(centred @ u, centred @ w)
+    depth = centred @ direction
+    if np.corrcoef(radial, depth)[0, 1] < 0:  # the rim must lie deeper than the middle
+        direction = -direction
+    diagonal = float(np.linalg.norm(points.max(axis=0) - points.min(axis=0)))
+    return points.mean(axis=0) - _DISTANCE * diagonal * direction, float(shares[best])
+
+
+def hidden_from(points: np.ndarray, viewpoint: np.ndarray) -> float:
+    """Share of the points (n, 3) hidden behind others seen from ``viewpoint`` (3,) (perspective).
+
+    Examples
+    --------
+    >>> g = np.stack(np.meshgrid(np.linspace(-1, 1, 30), np.linspace(-1, 1, 30)), -1).reshape(-1, 2)
+    >>> two = np.vstack([np.column_stack([g, np.zeros(900)]), np.column_stack([g, np.ones(900)])])
+    >>> hidden_from(two, np.array([0.0, 0, 9]))  # the lower sheet, behind the upper
+    0.5
+    """
+    subset = points[random_subset(points, _ESTIMATE_POINTS, np.random.default_rng(0))]
+    nn, _ = cKDTree(subset).query(subset, k=2)
+    spacing = float(np.median(nn[:, 1])) or 1e-12
+    rel = subset - viewpoint
+    forward = rel.mean(axis=0) / max(float(np.linalg.norm(rel.mean(axis=0))), 1e-300)
+    u, w = _frame(forward)
+    z = rel @ forward
+    if (z <= 0).any():
+        return 1.0
+    # Perspective division, then the orthographic test at the object's depth.
+    scale = float(np.median(z))
+    projected = np.column_stack([(rel @ u) / z * scale, (rel @ w) / z * scale, z])
+    return _hidden_share(projected, np.array([0.0, 0.0, 1.0]), _PIXEL * spacing, 4.0 * spacing)
+
+
+def _distinct_views(viewpoints: np.ndarray, rng: np.random.Generator) -> np.ndarray:
+    """The distinct viewpoints of an (n, 3) array, clustered to at most 16."""
+    distinct = np.unique(np.round(viewpoints, 9), axis=0)
+    if len(distinct) <= _MAX_VIEWS:
+        return distinct
+    centres, _ = kmeans2(viewpoints, _MAX_VIEWS, minit="++", seed=rng)
+    return centres
+
+
+def _free_in_view(points: np.ndarray, viewpoint: np.ndarray, centres: np.ndarray, spacing: float) -> np.ndarray:
+    """(m,) bool: cell centres (m, 3) a perspective camera at ``viewpoint`` sees through, given the points."""
+    forward = points.mean(axis=0) - viewpoint
+    forward /= max(np.linalg.norm(forward), 1e-300)
+    u, w = _frame(forward)
+    rel = points - viewpoint
+    z = rel @ forward
+    if (z <= 0).any():
+        msg = "a viewpoint must see every point in front of it: some points lie behind it"
+        raise InvalidInputError(msg)
+    pixel = _PIXEL * spacing / float(np.median(z))  # in tangent units
+    xy = np.column_stack([rel @ u, rel @ w]) / z[:, None] / pixel
+    lo = np.floor(xy.min(axis=0)).astype(np.int64) - 2
+    ij = np.floor(xy).astype(np.int64) - lo
+    shape = tuple(ij.max(axis=0) + 3)
+    depth = np.full(shape, np.inf)
+    np.minimum.at(depth, (ij[:, 0], ij[:, 1]), z)
+    seen = np.isfinite(depth)
+    # Close pinholes of the sampling: a pixel between seen ones takes its nearest seen depth.
+    closed = ndimage.binary_closing(seen, structure=np.ones((3, 3), bool), iterations=1) | seen
+    _, (ni, nj) = ndimage.distance_transform_edt(~seen, return_indices=True)
+    depth = np.where(closed, depth[ni, nj], np.inf)
+
+    crel = centres - viewpoint
+    cz = crel @ forward
+    front = cz > 1e-12
+    free = ~front
+    cxy = np.column_stack([crel[front] @ u, crel[front] @ w]) / cz[front, None] / pixel
+    cij = np.floor(cxy).astype(np.int64) - lo
+    inside = ((cij >= 0) & (cij < np.array(shape))).all(axis=1)
+    d = np.full(len(cij), np.inf)
+    d[inside] = depth[cij[inside, 0], cij[inside, 1]]
+    free[front] = cz[front] < d  # outside the silhouette d is inf: free
+    return free
+
+
+def carved_grid(points: np.ndarray, viewpoints: np.ndarray, *, resolution: int = 128,
+                spacing_factor: float = 1.0, shell_width: int = 1, hole_factor: float = 2.0,
+                random_state: int | np.random.Generator | None = 0) -> OccupancyGrid:
+    """Occupancy grid of an open cloud from the free space its viewpoints saw through.
+
+    Parameters
+    ----------
+    points : (n, 3) float64
+    viewpoints : (n, 3) or (3,) float64
+        The sensor position of every point, or one for the cloud. Points of the same
+        viewpoint form one view; more than 16 distinct viewpoints are clustered to 16.
+    resolution, spacing_factor, shell_width, hole_factor
+        As in :func:`pointparts.convexity.inside.occupancy_grid`: the grid and its shell are
+        built the same way.
+    random_state : int, Generator or None, default=0
+        Seed of the clustering of many viewpoints.
+
+    Returns
+    -------
+    OccupancyGrid
+        ``occupied`` is the shell plus every cell no view saw through; ``closed`` is True
+        (the occupancy is defined) and ``ambiguity`` the share of grid cells no view saw.
+
+    Examples
+    --------
+    A dome scanned from above: the space under it is unknown (occupied), above it free.
+
+    >>> g = np.stack(np.meshgrid(np.linspace(-1, 1, 60), np.linspace(-1, 1, 60)), -1).reshape(-1, 2)
+    >>> dome = np.column_stack([g, -0.4 * (g**2).sum(axis=1)])
+    >>> grid = carved_grid(dome, np.array([0.0, 0, 6]), resolution=32)
+    >>> grid.contains(np.array([[0.0, 0, -0.4], [0.0, 0, 0.3]])).tolist()
+    [True, False]
+    """
+    from .._validation import check_random_state
+
+    points = check_points(points, min_points=4)
+    resolution = check_int(resolution, name="resolution", minimum=4)
+    rng = check_random_state(random_state)
+    viewpoints = per_point_viewpoints(viewpoints, len(points))
+    views = _distinct_views(viewpoints, rng)
+
+    nn, _ = cKDTree(points).query(points, k=2)
+    spacing = float(nn[:, 1].mean())
+    lo, hi = points.min(axis=0), points.max(axis=0)
+    cell = max(float((hi - lo).max()) / resolution, spacing_factor * spacing, 1e-12)
+    mean_area = float(point_areas(points).mean())
+    reach = max(float(shell_width), hole_factor * np.sqrt(mean_area) / cell)
+    pad = _PAD + int(np.ceil(reach))
+    origin = lo - pad * cell
+    shape = tuple(np.ceil((hi - lo) / cell).astype(int) + 2 * pad + 1)
+    idx = np.clip(np.rint((points - origin) / cell).astype(np.int64), 0, np.array(shape) - 1)
+    shell = np.zeros(shape, dtype=bool)
+    shell[idx[:, 0], idx[:, 1], idx[:, 2]] = True
+    if reach > 0:
+        shell = ndimage.distance_transform_edt(~shell) <= reach + 1e-9
+
+    flat = np.flatnonzero(~shell)
+    centres = origin + np.column_stack(np.unravel_index(flat, shape)) * cell
+    free_cells = np.zeros(len(flat), dtype=bool)
+    median_spacing = float(np.median(nn[:, 1]))
+    for view in views:
+        free_cells |= _free_in_view(points, view, centres, median_spacing)
+    occupied = np.ones(shape, dtype=bool)
+    occupied.ravel()[flat[free_cells]] = False
+    unseen = float(np.count_nonzero(~free_cells)) / occupied.size
+    return OccupancyGrid(origin=origin, cell=cell, occupied=occupied, shell=shell, closed=True,
+                         ambiguity=unseen)
