@@ -4,12 +4,14 @@ from __future__ import annotations
 
 import argparse
 import logging
+import math
 import sys
 import time
 from collections.abc import Sequence
 from pathlib import Path
 
 from . import __version__
+from ._decompose import NORMALS_POLICIES
 from .errors import InvalidInputError, PointpartsError
 
 log = logging.getLogger("pointparts")
@@ -35,6 +37,8 @@ def _add_decompose_options(p: argparse.ArgumentParser, *, parts: bool = True) ->
                    help="boundaries between parts by minimum cut, or the most likely part (default: mincut)")
     g.add_argument("--smooth-normals", action="store_true",
                    help="replace given normals by PCA normals signed like them (smooths facet noise)")
+    g.add_argument("--normals", choices=NORMALS_POLICIES, default="auto", dest="normals_policy",
+                   help="given normals: use, orient their signs, ignore; auto: orient when inconsistent")
     g.add_argument("--fallback", default="fuzzy", metavar="METHOD|none",
                    help="method to run when the chosen one does not apply, e.g. convexity on a cloud "
                         "that encloses no volume; none: fail instead (default: fuzzy)")
@@ -94,7 +98,7 @@ def _method_kwargs(args: argparse.Namespace) -> dict:
         raise InvalidInputError(msg)
     return dict(method=chosen().replace(**values), n_parts=getattr(args, "parts", None), max_depth=args.depth,
                 boundary=args.boundary, smooth_normals=args.smooth_normals, fallback=fallback,
-                random_state=args.seed)
+                random_state=args.seed, normals_policy=args.normals_policy)
 
 
 def build_parser() -> argparse.ArgumentParser:
@@ -128,6 +132,9 @@ def build_parser() -> argparse.ArgumentParser:
                    help="points sampled on the surface of a mesh input (default: 50000)")
     g.add_argument("--vertices", action="store_true",
                    help="use a mesh's vertices (area-weighted normals) instead of sampling its surface")
+    g.add_argument("--viewpoint", action="append", type=_parse_viewpoint, default=None, metavar="X,Y,Z",
+                   help="sensor position of a scan (repeatable: a cloud merged from several scans); "
+                        "default: the PCD VIEWPOINT, else estimated for a cloud that encloses no volume")
     _add_decompose_options(p)
     p.set_defaults(func=_run_decompose)
 
@@ -176,6 +183,14 @@ def build_parser() -> argparse.ArgumentParser:
                    help="per-model target counts, line i for model i (the benchmark's nSeg-ByModel.txt)")
     p.add_argument("--no-normals", action="store_true",
                    help="do not give the method the face normals; it estimates them")
+    p.add_argument("--scan", action="store_true",
+                   help="score single-view depth scans of the meshes (one seeded viewpoint each)")
+    p.add_argument("--noise", type=float, default=0.0, metavar="R",
+                   help="with --scan: depth noise along the rays, a fraction of the box diagonal")
+    p.add_argument("--outliers", type=float, default=0.0, metavar="F",
+                   help="with --scan: outliers in the bounding box, a fraction of the points")
+    p.add_argument("--flip-normals", choices=("random", "view"), default=None,
+                   help="spoil the normals' signs: at random, or all facing a random viewpoint")
     p.add_argument("--weighting", choices=("area", "faces"), default="area",
                    help="measure of a face set in the metrics (default: area)")
     p.add_argument("--jobs", type=int, default=1, metavar="N", help="worker processes (default: 1)")
@@ -228,6 +243,17 @@ def _write_views(result, points, png: Path | None, html: Path | None, *, overwri
             continue
         written.append(path)
     return written
+
+
+def _parse_viewpoint(text: str) -> list[float]:
+    try:
+        values = [float(v) for v in text.split(",")]
+    except ValueError:
+        values = []
+    if len(values) != 3 or not all(map(math.isfinite, values)):
+        msg = f"--viewpoint must be three numbers X,Y,Z, got {text!r}"
+        raise argparse.ArgumentTypeError(msg)
+    return values
 
 
 def _parse_size(text: str) -> tuple[int, int]:
@@ -300,7 +326,10 @@ def _decompose_file(args: argparse.Namespace, source: Path, outputs: dict[str, P
         raise InvalidInputError(msg)
     from ._decompose import decompose
 
-    result = decompose(data.points, data.normals, progress=not args.quiet, **_method_kwargs(args))
+    from .convexity.carving import assign_viewpoints
+
+    viewpoint = data.viewpoint if args.viewpoint is None else assign_viewpoints(data.points, args.viewpoint)
+    result = decompose(data.points, data.normals, viewpoint, progress=not args.quiet, **_method_kwargs(args))
     seconds = time.perf_counter() - start
     if outputs.get("output") is not None:
         write_result_points(outputs["output"], data, result, overwrite=args.overwrite)
@@ -368,9 +397,15 @@ def _run_benchmark(args: argparse.Namespace) -> int:
             if (args.report / name).exists():
                 msg = f"{args.report / name} exists; use --overwrite to replace it"
                 raise FileExistsError(msg)
+    from .evaluation.scan import ScanSettings
+
+    if not args.scan and (args.noise or args.outliers):
+        raise InvalidInputError("--noise and --outliers need --scan")
+    scan = ScanSettings(noise=args.noise, outliers=args.outliers, flip=args.flip_normals) if args.scan else None
     result = run_benchmark(args.data, ids=args.ids, n_points=args.points, parts=args.parts,
                            use_normals=not args.no_normals, weighting=args.weighting, counts=args.counts,
-                           method_options=options, random_state=seed, jobs=args.jobs)
+                           method_options=options, random_state=seed, jobs=args.jobs, scan=scan,
+                           flip_normals=None if args.scan else args.flip_normals)
     Console().print(result.summary_table())
     print(f"benchmark: mean Rand Index error {result.mean()['ri']:.3f} (human vs human "
           f"{result.mean('human')['ri']:.3f}) over {len(result.models)} models, {result.seconds:.1f} s")

@@ -211,6 +211,10 @@ def _occupancy(points: np.ndarray, normals: np.ndarray, viewpoint: np.ndarray | 
     along its rays, with its normals facing the sensor. Anything else gets the winding-number
     grid; when that finds no closed surface, the cloud is carved from its given viewpoints.
     """
+    if viewpoint is not None and _behind(points, viewpoint):
+        warnings.warn("the viewpoint given has points on every side of it (a default of 0, 0, 0 in a file?): "
+                      "not used", PointpartsWarning, stacklevel=4)
+        viewpoint = None
     if viewpoint is None:
         estimate, hidden = estimate_viewpoint(points)
         single, source = np.broadcast_to(estimate, points.shape), "carved from an estimated viewpoint"
@@ -236,6 +240,12 @@ def _occupancy(points: np.ndarray, normals: np.ndarray, viewpoint: np.ndarray | 
              len(np.unique(viewpoint, axis=0)))
     grid = carved_grid(points, viewpoint, resolution=options.resolution, random_state=rng)
     return grid, orient_towards(points, normals, viewpoint), "carved from the given viewpoints"
+
+
+def _behind(points: np.ndarray, viewpoint: np.ndarray) -> bool:
+    """Whether some point lies behind its viewpoint, looking from each viewpoint at the cloud's centre."""
+    forward = points.mean(axis=0) - viewpoint
+    return bool((np.einsum("ij,ij->i", points - viewpoint, forward) <= 0).any())
 
 
 @dataclass(frozen=True)

@@ -32,7 +32,7 @@ from ..errors import InvalidInputError
 from ..sampling import random_subset
 from .inside import OccupancyGrid, point_areas
 
-__all__ = ["carved_grid", "estimate_viewpoint", "hidden_from", "orient_towards", "per_point_viewpoints"]
+__all__ = ["assign_viewpoints", "carved_grid", "estimate_viewpoint", "hidden_from", "orient_towards", "per_point_viewpoints"]
 
 _PAD = 2
 """Free cells around the bounding box beyond the shell (as in :mod:`.inside`)."""
@@ -112,8 +112,8 @@ def _frame(direction: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     return u, np.cross(direction, u)
 
 
-def _hidden_share(points: np.ndarray, direction: np.ndarray, pixel: float, tolerance: float) -> float:
-    """Share of points behind another point of their pixel, seen orthographically along ``direction``."""
+def _hidden(points: np.ndarray, direction: np.ndarray, pixel: float, tolerance: float) -> np.ndarray:
+    """(n,) bool: points behind another point of their pixel, seen orthographically along ``direction``."""
     u, w = _frame(direction)
     ij = np.floor(np.column_stack([points @ u, points @ w]) / pixel).astype(np.int64)
     ij -= ij.min(axis=0)
@@ -122,8 +122,10 @@ def _hidden_share(points: np.ndarray, direction: np.ndarray, pixel: float, toler
     order = np.lexsort((depth, key))
     first = np.r_[True, key[order][1:] != key[order][:-1]]
     nearest = depth[order][np.maximum.accumulate(np.where(first, np.arange(len(order)), 0))]
+    hidden = np.empty(len(points), dtype=bool)
     # A point deeper than its pixel's nearest by more than the tolerance is a second surface, hidden.
-    return float(np.mean(depth[order] - nearest > tolerance))
+    hidden[order] = depth[order] - nearest > tolerance
+    return hidden
 
 
 def estimate_viewpoint(points: np.ndarray) -> tuple[np.ndarray, float]:
@@ -170,7 +172,7 @@ def estimate_viewpoint(points: np.ndarray) -> tuple[np.ndarray, float]:
     tolerance = 4.0 * spacing
     centred = subset - points.mean(axis=0)
     candidates = _fibonacci_half_sphere(_DIRECTIONS)
-    shares = np.array([_hidden_share(centred, d, pixel, tolerance) for d in candidates])
+    shares = np.array([_hidden(centred, d, pixel, tolerance).mean() for d in candidates])
     best = int(np.argmin(shares))
     direction = candidates[best]  # looking along +direction, the sensor stands at -direction
     u, w = _frame(direction)
@@ -180,6 +182,45 @@ def estimate_viewpoint(points: np.ndarray) -> tuple[np.ndarray, float]:
         direction = -direction
     diagonal = float(np.linalg.norm(points.max(axis=0) - points.min(axis=0)))
     return points.mean(axis=0) - _DISTANCE * diagonal * direction, float(shares[best])
+
+
+def _hidden_mask(points: np.ndarray, viewpoint: np.ndarray, spacing: float) -> np.ndarray:
+    """(n,) bool: points behind a nearer point of their pixel, seen in perspective from ``viewpoint``."""
+    rel = points - viewpoint
+    forward = rel.mean(axis=0) / max(float(np.linalg.norm(rel.mean(axis=0))), 1e-300)
+    u, w = _frame(forward)
+    z = rel @ forward
+    if (z <= 0).any():
+        return z <= 0
+    scale = float(np.median(z))  # perspective division, then the orthographic test at the object's depth
+    projected = np.column_stack([(rel @ u) / z * scale, (rel @ w) / z * scale, z])
+    return _hidden(projected, np.array([0.0, 0.0, 1.0]), _PIXEL * spacing, 4.0 * spacing)
+
+
+def assign_viewpoints(points: np.ndarray, viewpoints: np.ndarray) -> np.ndarray:
+    """The viewpoint (n, 3) of every point of a cloud merged from scans taken at ``viewpoints`` (v, 3).
+
+    Each point takes the nearest viewpoint that sees it (no nearer point in its pixel), or the
+    nearest viewpoint when none does.
+
+    Examples
+    --------
+    >>> g = np.stack(np.meshgrid(np.linspace(-1, 1, 30), np.linspace(-1, 1, 30)), -1).reshape(-1, 2)
+    >>> two = np.vstack([np.column_stack([g, np.zeros(900)]), np.column_stack([g, np.ones(900)])])
+    >>> vp = assign_viewpoints(two, np.array([[0.0, 0, -9], [0.0, 0, 9]]))
+    >>> vp[:900, 2].max(), vp[900:, 2].min()  # each sheet is seen from its own side
+    (np.float64(-9.0), np.float64(9.0))
+    """
+    points = check_points(points, min_points=4)
+    views = np.atleast_2d(np.asarray(viewpoints, dtype=np.float64))
+    if len(views) == 1:
+        return np.broadcast_to(views[0], points.shape).copy()
+    nn, _ = cKDTree(points).query(points, k=2)
+    spacing = float(np.median(nn[:, 1])) or 1e-12
+    distance = np.linalg.norm(points[:, None, :] - views[None, :, :], axis=2)
+    seen = np.column_stack([~_hidden_mask(points, v, spacing) for v in views])
+    best = np.argmin(np.where(seen, distance, distance + 1e300), axis=1)
+    return views[best]
 
 
 def hidden_from(points: np.ndarray, viewpoint: np.ndarray) -> float:
@@ -194,17 +235,7 @@ def hidden_from(points: np.ndarray, viewpoint: np.ndarray) -> float:
     """
     subset = points[random_subset(points, _ESTIMATE_POINTS, np.random.default_rng(0))]
     nn, _ = cKDTree(subset).query(subset, k=2)
-    spacing = float(np.median(nn[:, 1])) or 1e-12
-    rel = subset - viewpoint
-    forward = rel.mean(axis=0) / max(float(np.linalg.norm(rel.mean(axis=0))), 1e-300)
-    u, w = _frame(forward)
-    z = rel @ forward
-    if (z <= 0).any():
-        return 1.0
-    # Perspective division, then the orthographic test at the object's depth.
-    scale = float(np.median(z))
-    projected = np.column_stack([(rel @ u) / z * scale, (rel @ w) / z * scale, z])
-    return _hidden_share(projected, np.array([0.0, 0.0, 1.0]), _PIXEL * spacing, 4.0 * spacing)
+    return float(_hidden_mask(subset, viewpoint, float(np.median(nn[:, 1])) or 1e-12).mean())
 
 
 def _distinct_views(viewpoints: np.ndarray, rng: np.random.Generator) -> np.ndarray:

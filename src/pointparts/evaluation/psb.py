@@ -47,6 +47,7 @@ from ..io._data import PointCloudData
 from ..io.results import face_labels
 from ..sampling import face_normals, sample_surface
 from .metrics import CutDiscrepancy, segmentation_scores
+from .scan import ScanSettings, evaluate_scan, random_viewpoint, spoil_normals
 
 __all__ = [
     "METRICS",
@@ -395,6 +396,7 @@ def evaluate_model(
     method_options: dict[str, Any] | None = None,
     random_state: int = 0,
     method: Callable[..., Any] | None = None,
+    flip_normals: str | None = None,
 ) -> ModelScores:
     """Sample, decompose and score one benchmark model.
 
@@ -420,6 +422,9 @@ def evaluate_model(
         random_state=..., **method_options)``; it returns per-point labels or an object with a
         ``labels`` attribute. None uses :func:`pointparts.decompose`. With
         ``jobs > 1`` it must be picklable (a module-level function).
+    flip_normals : {"random", "view"}, default=None
+        Spoil the signs of the given normals (:func:`pointparts.evaluation.scan.spoil_normals`;
+        "view" faces them all towards a seeded random viewpoint), as PCL and Open3D give them.
 
     Returns
     -------
@@ -442,8 +447,11 @@ def evaluate_model(
 
     start = time.perf_counter()
     sample = sample_surface(vertices, faces, n_points, random_state=random_state)
-    result = method(sample.points, sample.normals if use_normals else None, n_parts=target,
-                    random_state=random_state, **(method_options or {}))
+    normals = sample.normals if use_normals else None
+    if normals is not None and flip_normals is not None:
+        rng = np.random.default_rng(random_state)
+        normals = spoil_normals(sample.points, normals, flip_normals, rng, random_viewpoint(vertices, rng))
+    result = method(sample.points, normals, n_parts=target, random_state=random_state, **(method_options or {}))
     seconds = time.perf_counter() - start
     point_labels = np.asarray(getattr(result, "labels", result))
     if point_labels.shape != (n_points,):
@@ -657,7 +665,9 @@ def _options_text(options: dict[str, Any]) -> str:
 
 def _evaluate_task(args: tuple[BenchmarkModel, dict[str, Any]]) -> ModelScores:
     model, kwargs = args
-    return evaluate_model(model, **kwargs)
+    if kwargs.get("scan") is not None:
+        return evaluate_scan(model, **kwargs)
+    return evaluate_model(model, **{k: v for k, v in kwargs.items() if k != "scan"})
 
 
 _PARTS_RE = re.compile(r"^\d+$")
@@ -676,6 +686,8 @@ def run_benchmark(
     random_state: int = 0,
     jobs: int = 1,
     method: Callable[..., Any] | None = None,
+    scan: ScanSettings | None = None,
+    flip_normals: str | None = None,
 ) -> BenchmarkResult:
     """Run the benchmark on a folder in the Princeton Segmentation Benchmark's layout.
 
@@ -705,6 +717,11 @@ def run_benchmark(
     method : callable, default=None
         Segmentation method (see :func:`evaluate_model`); None uses
         :func:`pointparts.decompose`.
+    scan : ScanSettings, default=None
+        Score single-view scans of the meshes instead of closed samples
+        (:func:`pointparts.evaluation.scan.evaluate_scan`); its ``flip`` spoils their normals.
+    flip_normals : {"random", "view"}, default=None
+        Without ``scan``: spoil the signs of the closed samples' normals (see :func:`evaluate_model`).
 
     Returns
     -------
@@ -739,7 +756,8 @@ def run_benchmark(
     if jobs > 1 and method is None:
         options.setdefault("n_jobs", 1)  # one process per model already; do not oversubscribe the cores
     kwargs = dict(n_points=n_points, parts=parts, use_normals=use_normals, weighting=weighting,
-                  method_options=options, random_state=random_state, method=method)
+                  method_options=options, random_state=random_state, method=method, scan=scan,
+                  flip_normals=flip_normals)
     start = time.perf_counter()
     tasks = [(m, kwargs) for m in models]
     if jobs == 1 or len(models) == 1:

@@ -33,6 +33,8 @@ class PointCloudData:
     vertices : (v, 3) float64 or None
         The mesh vertices that ``faces`` index when the points are samples of a mesh
         surface; None otherwise (when the points are the vertices, ``faces`` index them).
+    viewpoint : (3,) float64 or None
+        Where the sensor stood (the PCD ``VIEWPOINT``'s translation), or None.
     source : str
         Where the data came from (a file name), used in messages.
 
@@ -51,6 +53,7 @@ class PointCloudData:
     face_index: np.ndarray | None = None
     vertices: np.ndarray | None = None
     source: str = ""
+    viewpoint: np.ndarray | None = None
 
     @property
     def n_points(self) -> int:

@@ -126,7 +126,23 @@ def read_pcd(file: str | os.PathLike | IO[bytes]) -> PointCloudData:
         msg = f"{name}: PCD DATA must be ascii, binary or binary_compressed, got {encoding!r}"
         raise FileFormatError(msg)
     columns = _read_columns(name, raw, start, first_line, encoding, dtypes, n)
-    return _to_data(name, columns, n)
+    data = _to_data(name, columns, n)
+    data.viewpoint = _viewpoint(name, header.get("VIEWPOINT"))
+    return data
+
+
+def _viewpoint(name: str, values: list[str] | None) -> np.ndarray | None:
+    """The sensor position of a ``VIEWPOINT tx ty tz qw qx qy qz`` line, or None without one."""
+    if values is None:
+        return None
+    try:
+        pose = np.array([float(v) for v in values])
+    except ValueError:
+        pose = np.zeros(0)
+    if pose.shape != (7,) or not np.isfinite(pose).all():
+        msg = f"{name}: PCD VIEWPOINT must be 7 numbers (tx ty tz qw qx qy qz), got {' '.join(values)!r}"
+        raise FileFormatError(msg)
+    return pose[:3]
 
 
 def _read_columns(name: str, raw: bytes, start: int, first_line: int, encoding: str,
@@ -274,11 +290,12 @@ def write_pcd(file: str | os.PathLike | IO[bytes], data: PointCloudData, *, enco
     for key, v in data.attributes.items():
         t, s, dt = _pcd_type(key, v)
         fields.append((key, t, s, np.asarray(v).astype(dt)))
+    view = "0 0 0" if data.viewpoint is None else " ".join(repr(float(v)) for v in data.viewpoint)
     header = (
         "# .PCD v0.7 - Point Cloud Data file format\nVERSION 0.7\n"
         f"FIELDS {' '.join(f[0] for f in fields)}\nSIZE {' '.join(str(f[2]) for f in fields)}\n"
         f"TYPE {' '.join(f[1] for f in fields)}\nCOUNT {' '.join('1' for _ in fields)}\n"
-        f"WIDTH {n}\nHEIGHT 1\nVIEWPOINT 0 0 0 1 0 0 0\nPOINTS {n}\nDATA {encoding}\n"
+        f"WIDTH {n}\nHEIGHT 1\nVIEWPOINT {view} 1 0 0 0\nPOINTS {n}\nDATA {encoding}\n"
     ).encode()
     if encoding == "ascii":
         fmts = [("%.9g" if size == 4 else "%.17g") if t == "F" else "%d" for _, t, size, _ in fields]

@@ -214,7 +214,7 @@ def result_data(data: PointCloudData, result: Decomposition) -> PointCloudData:
     normals = data.normals if data.normals is not None else np.asarray(result.normals, dtype=np.float64)
     return PointCloudData(points=data.points, normals=normals, colors=colors, attributes=attributes,
                           faces=data.faces, face_index=data.face_index, vertices=data.vertices,
-                          source=data.source)
+                          source=data.source, viewpoint=data.viewpoint)
 
 
 def write_result_points(path: str | os.PathLike, data: PointCloudData, result: Decomposition, *,
