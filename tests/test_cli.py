@@ -115,3 +115,36 @@ def test_python_m_runs_the_cli():
     done = subprocess.run([sys.executable, "-m", "pointparts", "--version"], capture_output=True, text=True,
                           check=False)
     assert done.returncode == 0 and done.stdout.startswith("pointparts ")
+
+
+def _crossing_sheets(tmp_path):
+    """Two open sheets crossing at right angles: no inside, and no side that sees all of them."""
+    g = np.stack(np.meshgrid(np.linspace(-1, 1, 45), np.linspace(-1, 1, 45)), -1).reshape(-1, 2)
+    zeros = np.zeros(len(g))
+    points = np.vstack([np.column_stack([g[:, 0], zeros, g[:, 1]]), np.column_stack([zeros, g[:, 0], g[:, 1]])])
+    path = tmp_path / "sheets.xyz"
+    np.savetxt(path, points)
+    return path
+
+
+def test_fallback_is_one_warning_line_that_says_why_and_q_silences_it(tmp_path, capsys):
+    path = _crossing_sheets(tmp_path)
+    labels = tmp_path / "labels.txt"
+    assert main(["decompose", str(path), "--labels", str(labels)]) == 0
+    err = [line for line in capsys.readouterr().err.splitlines() if "warning" in line]
+    assert len(err) == 1
+    assert err[0].startswith("pointparts: warning: method='convexity': the cloud does not enclose a volume")
+    assert "is not a single view" in err[0] and err[0].endswith("using method='fuzzy'")
+    assert main(["-q", "decompose", str(path), "--labels", str(labels), "--overwrite"]) == 0
+    assert "warning" not in capsys.readouterr().err
+
+
+def test_viewpoint_flag_is_parsed_and_checked(cloud_xyz, tmp_path, capsys):
+    path, shape = cloud_xyz
+    with pytest.raises(SystemExit) as exc:
+        main(["decompose", str(path), "--viewpoint", "1,2"])
+    assert exc.value.code == 2 and "--viewpoint must be three numbers X,Y,Z" in capsys.readouterr().err
+    labels = tmp_path / "labels.txt"
+    assert main(["-q", "decompose", str(path), "--labels", str(labels), "--viewpoint", "0,0,9",
+                 "--normals", "orient"]) == 0
+    assert np.loadtxt(labels).shape == (len(shape.points),)

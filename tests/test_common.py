@@ -125,7 +125,7 @@ def test_estimator_nested_params_and_clone(method):
 
 
 def test_estimator_and_decompose_take_the_same_parameters():
-    front = set(inspect.signature(decompose).parameters) - {"points", "normals", "deprecated"}
+    front = set(inspect.signature(decompose).parameters) - {"points", "normals", "viewpoint", "deprecated"}
     estimator = set(inspect.signature(PartDecomposer).parameters) - {"deprecated"}
     assert front == estimator
 

@@ -307,7 +307,8 @@ class PartDecomposer:
 
     def __init__(self, n_parts: int | None = None, *, method: str | MethodOptions = "convexity",
                  max_depth: int | None = None, boundary: str = "mincut", smooth_normals: bool = False,
-                 fallback: str | MethodOptions | None = "fuzzy", random_state: int | None = 0,
+                 normals_policy: str = "auto", fallback: str | MethodOptions | None = "fuzzy",
+                 random_state: int | None = 0,
                  n_jobs: int | None = -1, progress: bool = False, **deprecated: Any) -> None:
         if deprecated:
             method, fallback = _apply_deprecated(deprecated, resolve_method(method),
@@ -317,6 +318,7 @@ class PartDecomposer:
         self.max_depth = max_depth
         self.boundary = boundary
         self.smooth_normals = smooth_normals
+        self.normals_policy = normals_policy
         self.fallback = fallback
         self.random_state = random_state
         self.n_jobs = n_jobs
@@ -350,16 +352,16 @@ class PartDecomposer:
         changed = {k: v for k, v in self.get_params(deep=False).items() if v != defaults[k]}
         return "PartDecomposer(" + ", ".join(f"{k}={v!r}" for k, v in changed.items()) + ")"
 
-    def fit(self, points: Any, normals: Any = None) -> PartDecomposer:
-        """Decompose ``points`` (n, 3) with optional ``normals`` (n, 3); return self."""
-        self.result_ = decompose(points, normals, **self.get_params(deep=False))
+    def fit(self, points: Any, normals: Any = None, viewpoint: Any = None) -> PartDecomposer:
+        """Decompose ``points`` (n, 3) with optional ``normals`` (n, 3) and ``viewpoint`` (3,) or (n, 3)."""
+        self.result_ = decompose(points, normals, viewpoint, **self.get_params(deep=False))
         self.labels_ = self.result_.labels
         self.hierarchy_ = self.result_.tree
         return self
 
-    def fit_predict(self, points: Any, normals: Any = None) -> np.ndarray:
+    def fit_predict(self, points: Any, normals: Any = None, viewpoint: Any = None) -> np.ndarray:
         """Fit and return the labels (n,) int64."""
-        return self.fit(points, normals).labels_
+        return self.fit(points, normals, viewpoint).labels_
 
     def __getattr__(self, name: str) -> Any:
         if name in ("labels_", "hierarchy_", "result_"):

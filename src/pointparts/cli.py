@@ -7,12 +7,13 @@ import logging
 import math
 import sys
 import time
+import warnings
 from collections.abc import Sequence
 from pathlib import Path
 
 from . import __version__
 from ._decompose import NORMALS_POLICIES
-from .errors import InvalidInputError, PointpartsError
+from .errors import InvalidInputError, PointpartsError, PointpartsWarning
 
 log = logging.getLogger("pointparts")
 
@@ -421,6 +422,23 @@ def main(argv: Sequence[str] | None = None) -> int:
     args = parser.parse_args(argv)
     level = logging.WARNING if args.quiet else (logging.DEBUG if args.verbose else logging.INFO)
     logging.basicConfig(level=level, format="pointparts: %(message)s", stream=sys.stderr, force=True)
+    with warnings.catch_warnings():
+        warnings.simplefilter("always", PointpartsWarning)
+        warnings.showwarning = _one_line_warning(args.quiet)
+        return _run(args)
+
+
+def _one_line_warning(quiet: bool):
+    """A ``warnings.showwarning`` that prints ``pointparts: warning: ...`` on one line (nothing with -q)."""
+
+    def show(message, category, filename, lineno, file=None, line=None) -> None:
+        if not quiet:
+            print(f"pointparts: warning: {message}", file=sys.stderr)
+
+    return show
+
+
+def _run(args: argparse.Namespace) -> int:
     try:
         return args.func(args)
     except (PointpartsError, OSError) as exc:

@@ -94,3 +94,20 @@ def test_lying_or_broken_headers(tmp_path, content, message):
     p.write_bytes(content)
     with pytest.raises(FileFormatError, match=r"bad\.pcd: " + message):
         read_pcd(p)
+
+
+def test_viewpoint_is_read_kept_and_checked(tmp_path):
+    """The sensor position of the VIEWPOINT line (its translation) is read, written back and checked."""
+    head = (b"FIELDS x y z\nSIZE 4 4 4\nTYPE F F F\nCOUNT 1 1 1\nWIDTH 2\nHEIGHT 1\n"
+            b"VIEWPOINT 1.5 -2 30 1 0 0 0\nPOINTS 2\nDATA ascii\n0 0 0\n1 2 3\n")
+    p = tmp_path / "scan.pcd"
+    p.write_bytes(head)
+    d = read_pcd(p)
+    assert d.viewpoint.tolist() == [1.5, -2.0, 30.0]
+    write_pcd(tmp_path / "again.pcd", d)
+    assert read_pcd(tmp_path / "again.pcd").viewpoint.tolist() == [1.5, -2.0, 30.0]
+    p.write_bytes(head.replace(b"VIEWPOINT 1.5 -2 30 1 0 0 0", b"VIEWPOINT 1 2"))
+    with pytest.raises(FileFormatError, match=r"scan\.pcd: PCD VIEWPOINT must be 7 numbers"):
+        read_pcd(p)
+    p.write_bytes(head.replace(b"VIEWPOINT 1.5 -2 30 1 0 0 0\n", b""))
+    assert read_pcd(p).viewpoint is None

@@ -1,0 +1,115 @@
+"""Open clouds: free space carved along sensor rays, viewpoints estimated, single-view scans decomposed."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from pointparts import datasets, decompose
+from pointparts.convexity.carving import (
+    assign_viewpoints,
+    carved_grid,
+    estimate_viewpoint,
+    hidden_from,
+    per_point_viewpoints,
+)
+from pointparts.convexity.visibility import visibility_matrix
+from pointparts.errors import InvalidInputError
+from pointparts.evaluation import rand_index_error
+
+
+def one_side(shape: datasets.SyntheticShape, direction, *, distance: float = 2.5):
+    """The points of ``shape`` a camera sees from ``direction``: facing it and first in their pixel."""
+    p, n = shape.points, shape.normals
+    diagonal = float(np.linalg.norm(p.max(0) - p.min(0)))
+    direction = np.asarray(direction, float) / np.linalg.norm(direction)
+    viewpoint = p.mean(0) + distance * diagonal * direction
+    ray = p - viewpoint
+    depth = np.linalg.norm(ray, axis=1)
+    u = np.cross(direction, [0.0, 0, 1] if abs(direction[2]) < 0.9 else [1.0, 0, 0])
+    u /= np.linalg.norm(u)
+    w = np.cross(direction, u)
+    pixel = 0.01 * diagonal
+    ij = np.floor(np.column_stack([ray @ u, ray @ w]) / (-(ray @ direction))[:, None] * depth.mean() / pixel)
+    key = (ij[:, 0] - ij[:, 0].min()) * (ij[:, 1].max() - ij[:, 1].min() + 1) + ij[:, 1] - ij[:, 1].min()
+    nearest = np.full(int(key.max()) + 1, np.inf)
+    np.minimum.at(nearest, key.astype(int), depth)
+    seen = (depth - nearest[key.astype(int)] < 2 * pixel) & (np.einsum("ij,ij->i", n, -ray) > 0)
+    return seen, viewpoint
+
+
+@pytest.fixture(scope="module")
+def scanned_quadruped():
+    shape = datasets.quadruped(24000, random_state=0)
+    seen, viewpoint = one_side(shape, [1.0, 0.2, 0.5])
+    return shape, seen, viewpoint
+
+
+def test_carving_keeps_what_lies_behind_the_seen_surface_and_frees_the_rest():
+    """A half-sphere seen from above: its inside (behind the surface) stays occupied, so two rim
+    points see each other through it; the space above it and around it is free."""
+    k = np.arange(4000) + 0.5
+    z = 1 - k / 4000
+    phi = np.pi * (1 + 5**0.5) * k
+    cap = np.column_stack([np.sqrt(1 - z**2) * np.cos(phi), np.sqrt(1 - z**2) * np.sin(phi), z])
+    grid = carved_grid(cap, np.array([0.0, 0, 6]), resolution=48)
+    assert grid.contains(np.array([[0.0, 0, 0.5], [0.0, 0, 0.05]])).all()  # under the dome
+    assert not grid.contains(np.array([[0.0, 0, 1.3], [1.3, 0, 0.5], [0.0, 1.2, 0.2]])).any()
+    rim = np.array([[1.0, 0, 0.02], [-1.0, 0, 0.02], [0.0, 0, 1.0]])
+    assert visibility_matrix(grid, rim).all()  # chords of a convex cap run through the unseen inside
+
+
+def test_carving_frees_the_space_outside_the_silhouette():
+    """Rays that hit nothing are empty: a cell beside the object, seen from above, is free."""
+    points = datasets.dumbbell(6000, random_state=0).points
+    grid = carved_grid(points, points.mean(0) + np.array([0.0, 0, 8]), resolution=48)
+    lo, hi = points.min(0), points.max(0)
+    assert not grid.contains(np.array([[lo[0] - 0.2, lo[1] - 0.2, hi[2]]]))[0]  # off to the side: free
+
+
+def test_viewpoint_estimated_on_the_camera_side(scanned_quadruped):
+    shape, seen, viewpoint = scanned_quadruped
+    estimate, hidden = estimate_viewpoint(shape.points[seen])
+    centre = shape.points[seen].mean(0)
+    cos = (estimate - centre) @ (viewpoint - centre) / np.linalg.norm(estimate - centre) / np.linalg.norm(
+        viewpoint - centre)
+    assert cos > 0.95 and hidden < 0.05
+    assert hidden_from(shape.points, viewpoint) > 0.3  # the whole closed animal is not one view
+
+
+def test_single_view_scan_recovers_its_visible_parts(scanned_quadruped):
+    """The body, legs, neck-and-head and tail seen from one side come out as parts, with the
+    viewpoint given or estimated, instead of the fuzzy fallback."""
+    shape, seen, viewpoint = scanned_quadruped
+    p, n, truth = shape.points[seen], shape.normals[seen], shape.labels[seen]
+    given = decompose(p, n, viewpoint)
+    estimated = decompose(p)
+    for result in (given, estimated):
+        assert result.params["method"] == "convexity" and result.params["fell_back_from"] is None
+        assert result.params["occupancy"].startswith("carved")
+        assert rand_index_error(truth, result.labels) < 0.1
+    assert given.params["occupancy"] == "carved from the given viewpoint"
+
+
+def test_single_view_scan_is_stable_across_seeds(scanned_quadruped):
+    shape, seen, viewpoint = scanned_quadruped
+    p, n = shape.points[seen], shape.normals[seen]
+    runs = [decompose(p, n, viewpoint, random_state=seed).labels for seed in (0, 1, 2)]
+    for other in runs[1:]:
+        assert rand_index_error(runs[0], other) < 0.05
+
+
+def test_a_scan_of_the_dumbbell_splits_its_seen_halves():
+    shape = datasets.dumbbell(12000, random_state=1)
+    seen, viewpoint = one_side(shape, [0.0, 1.0, 0.3])
+    result = decompose(shape.points[seen], None, viewpoint)
+    assert rand_index_error(shape.labels[seen], result.labels) < 0.08
+
+
+def test_viewpoints_of_a_merged_cloud_are_assigned_and_checked():
+    g = np.stack(np.meshgrid(np.linspace(-1, 1, 20), np.linspace(-1, 1, 20)), -1).reshape(-1, 2)
+    sheets = np.vstack([np.column_stack([g, np.zeros(400)]), np.column_stack([g, np.ones(400)])])
+    views = assign_viewpoints(sheets, np.array([[0.0, 0, -9], [0.0, 0, 9]]))
+    assert (views[:400, 2] == -9).all() and (views[400:, 2] == 9).all()
+    with pytest.raises(InvalidInputError, match=r"shape \(3,\) or \(n, 3\)"):
+        per_point_viewpoints(np.zeros((2, 3)), 800)
