@@ -121,7 +121,8 @@ def _crossing_sheets(tmp_path):
     """Two open sheets crossing at right angles: no inside, and no side that sees all of them."""
     g = np.stack(np.meshgrid(np.linspace(-1, 1, 45), np.linspace(-1, 1, 45)), -1).reshape(-1, 2)
     zeros = np.zeros(len(g))
-    points = np.vstack([np.column_stack([g[:, 0], zeros, g[:, 1]]), np.column_stack([zeros, g[:, 0], g[:, 1]])])
+    points = np.vstack([np.column_stack([g[:, 0], zeros, g[:, 1]]),
+                        np.column_stack([zeros, g[:, 0], g[:, 1]])])
     path = tmp_path / "sheets.xyz"
     np.savetxt(path, points)
     return path

@@ -31,7 +31,8 @@ def test_spoilt_signs_are_reoriented_and_decompose_like_oriented_ones(animal, ho
     assert result.params["normals_used"] == "orient" and result.params["method"] == "convexity"
     assert result.params["fell_back_from"] is None
     assert rand_index_error(oriented.labels, result.labels) < 0.03
-    assert rand_index_error(shape.labels, result.labels) < rand_index_error(shape.labels, oriented.labels) + 0.02
+    truth = shape.labels
+    assert rand_index_error(truth, result.labels) < rand_index_error(truth, oriented.labels) + 0.02
 
 
 def test_policies_use_and_ignore(animal):

@@ -30,8 +30,8 @@ from ._validation import (
     check_random_state,
     unit_frame,
 )
-from .errors import InvalidInputError, NotClosedError, NotFittedError, PointpartsWarning
 from .convexity.carving import per_point_viewpoints
+from .errors import InvalidInputError, NotClosedError, NotFittedError, PointpartsWarning
 from .normals import estimate_normals, orient_normals
 from .normals import smooth_normals as _smooth_normals
 from .result import Decomposition
@@ -223,7 +223,8 @@ def decompose(
             result = METHODS[ran.method].run(local, normals, ran, stage=stage, **common)
     params = {**result.params, "n_parts": n_parts, "max_depth": max_depth, "boundary": boundary,
               "smooth_normals": bool(smooth_normals), "normals_given": normals_given,
-              "normals_policy": normals_policy, "normals_used": normals_used, "viewpoint_given": views is not None,
+              "normals_policy": normals_policy, "normals_used": normals_used,
+              "viewpoint_given": views is not None,
               "random_state": random_state if isinstance(random_state, (int, type(None))) else "Generator",
               "method": ran.method, "fell_back_from": fell_back_from}
     return replace(result, params=params, options=ran)

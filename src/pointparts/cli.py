@@ -326,7 +326,6 @@ def _decompose_file(args: argparse.Namespace, source: Path, outputs: dict[str, P
         msg = f"{source}: --face-labels needs a mesh input (.off, .obj, .stl or a PLY with faces)"
         raise InvalidInputError(msg)
     from ._decompose import decompose
-
     from .convexity.carving import assign_viewpoints
 
     viewpoint = data.viewpoint if args.viewpoint is None else assign_viewpoints(data.points, args.viewpoint)
@@ -402,7 +401,9 @@ def _run_benchmark(args: argparse.Namespace) -> int:
 
     if not args.scan and (args.noise or args.outliers):
         raise InvalidInputError("--noise and --outliers need --scan")
-    scan = ScanSettings(noise=args.noise, outliers=args.outliers, flip=args.flip_normals) if args.scan else None
+    scan = None
+    if args.scan:
+        scan = ScanSettings(noise=args.noise, outliers=args.outliers, flip=args.flip_normals)
     result = run_benchmark(args.data, ids=args.ids, n_points=args.points, parts=args.parts,
                            use_normals=not args.no_normals, weighting=args.weighting, counts=args.counts,
                            method_options=options, random_state=seed, jobs=args.jobs, scan=scan,

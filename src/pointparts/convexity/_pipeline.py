@@ -203,8 +203,8 @@ def run(points: np.ndarray, normals: np.ndarray, options: ConvexityOptions, *, n
     return result if keep is None else result.carried_to(all_points, all_normals, keep)
 
 
-def _occupancy(points: np.ndarray, normals: np.ndarray, viewpoint: np.ndarray | None, options: ConvexityOptions,
-               rng: np.random.Generator) -> tuple[OccupancyGrid, np.ndarray, str]:
+def _occupancy(points: np.ndarray, normals: np.ndarray, viewpoint: np.ndarray | None,
+               options: ConvexityOptions, rng: np.random.Generator) -> tuple[OccupancyGrid, np.ndarray, str]:
     """The occupancy grid, the normals to use with it, and how it was made.
 
     A single view (almost no point hidden from its viewpoint, given or estimated) is carved

@@ -32,7 +32,8 @@ from ..errors import InvalidInputError
 from ..sampling import random_subset
 from .inside import OccupancyGrid, point_areas
 
-__all__ = ["assign_viewpoints", "carved_grid", "estimate_viewpoint", "hidden_from", "orient_towards", "per_point_viewpoints"]
+__all__ = ["assign_viewpoints", "carved_grid", "estimate_viewpoint", "hidden_from", "orient_towards",
+           "per_point_viewpoints"]
 
 _PAD = 2
 """Free cells around the bounding box beyond the shell (as in :mod:`.inside`)."""
@@ -247,7 +248,8 @@ def _distinct_views(viewpoints: np.ndarray, rng: np.random.Generator) -> np.ndar
     return centres
 
 
-def _free_in_view(points: np.ndarray, viewpoint: np.ndarray, centres: np.ndarray, spacing: float) -> np.ndarray:
+def _free_in_view(points: np.ndarray, viewpoint: np.ndarray, centres: np.ndarray,
+                  spacing: float) -> np.ndarray:
     """(m,) bool: cell centres (m, 3) a perspective camera at ``viewpoint`` sees through, given the points."""
     forward = points.mean(axis=0) - viewpoint
     forward /= max(np.linalg.norm(forward), 1e-300)

@@ -451,7 +451,8 @@ def evaluate_model(
     if normals is not None and flip_normals is not None:
         rng = np.random.default_rng(random_state)
         normals = spoil_normals(sample.points, normals, flip_normals, rng, random_viewpoint(vertices, rng))
-    result = method(sample.points, normals, n_parts=target, random_state=random_state, **(method_options or {}))
+    result = method(sample.points, normals, n_parts=target, random_state=random_state,
+                    **(method_options or {}))
     seconds = time.perf_counter() - start
     point_labels = np.asarray(getattr(result, "labels", result))
     if point_labels.shape != (n_points,):

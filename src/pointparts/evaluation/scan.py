@@ -274,7 +274,9 @@ def evaluate_scan(model: Any, *, n_points: int = 20000, parts: str | int = "auto
     shot = scan_mesh(vertices, faces, n_points, viewpoint=viewpoint, settings=scan, random_state=rng)
     normals = None
     if use_normals:
-        normals = shot.normals if flip is None else spoil_normals(shot.points, shot.normals, flip, rng, viewpoint)
+        normals = shot.normals
+        if flip is not None:
+            normals = spoil_normals(shot.points, normals, flip, rng, viewpoint)
     start = time.perf_counter()
     result = method(shot.points, normals, viewpoint=viewpoint, n_parts=target, random_state=random_state,
                     **(method_options or {}))
