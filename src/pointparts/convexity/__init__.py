@@ -4,7 +4,9 @@ A part is *weakly convex* when most pairs of its surface samples see each other 
 inside of the object (Asafi, Goren and Cohen-Or 2013; van Kaick et al. 2014 on oriented
 clouds). The method:
 
-1. an occupancy grid of the cloud from its winding numbers (:mod:`pointparts.convexity.inside`);
+1. an occupancy grid of the cloud from its winding numbers (:mod:`pointparts.convexity.inside`),
+   or, for a single view (a scan from one side), free space carved along its sensor rays
+   (:mod:`pointparts.convexity.carving`);
 2. farthest-point samples and their visibility matrix (:mod:`pointparts.convexity.visibility`);
 3. an over-segmentation of the samples by spectral clustering of visibility times a kernel of
    the paper's geodesic-plus-angular distance (:func:`over_segment`);
@@ -18,7 +20,8 @@ clouds). The method:
 
 A cloud of more than ``max_points`` points is decomposed on a random subset of that many, and
 every other point takes the label of its nearest subset point. Convexity is undefined for a
-cloud that does not enclose a volume (one scan from one side): the method raises
+cloud that neither encloses a volume nor is one view, when no viewpoint is given (several
+scans merged without their viewpoints): the method raises
 :class:`pointparts.errors.NotClosedError`, and :func:`pointparts.decompose` falls back to its
 ``fallback`` method.
 """

@@ -31,7 +31,7 @@ from ..graph.geodesic import geodesic_distances
 from ..graph.neighborhood import knn_graph, symmetrize
 from ..result import Decomposition, PartTree, relabel_sequential, subtree_sizes
 from ..sampling import random_subset
-from .carving import carved_grid, estimate_viewpoint, hidden_from, orient_towards
+from .carving import carved_grid, estimate_viewpoint, hidden_from, orient_towards, per_point_viewpoints
 from .inside import OccupancyGrid, occupancy_grid
 from .merge import MergeRule, MergeTree, limit_depth, members, merge_pieces, over_segment, tree_from_merges
 from .visibility import farthest_point_samples, visibility_matrix
@@ -109,9 +109,10 @@ def convexity_decomposition(
     max_depth: int | None = None,
     boundary: str = "mincut",
     random_state: int | np.random.Generator | None = 0,
+    viewpoint: Any = None,
     **changes: Any,
 ) -> Decomposition:
-    """Decompose an oriented, closed cloud into weakly convex parts; see :mod:`pointparts.convexity`.
+    """Decompose an oriented cloud into weakly convex parts; see :mod:`pointparts.convexity`.
 
     Parameters
     ----------
@@ -129,6 +130,9 @@ def convexity_decomposition(
         Min-cut boundaries between the final parts, or the nearest sample's label.
     random_state : int, Generator or None, default=0
         Seed of the random subset, the grid's probes and the over-segmentation's k-means.
+    viewpoint : (3,) or (n, 3) array-like, optional
+        The sensor position (of the cloud, or of every point); a single view is carved along
+        its rays (:mod:`pointparts.convexity.carving`), from a viewpoint estimated without it.
     **changes
         Options to change, by name (``n_samples=500``), applied to ``options``.
 
@@ -139,7 +143,8 @@ def convexity_decomposition(
     Raises
     ------
     NotClosedError
-        When the cloud does not enclose a volume (convexity undefined).
+        When the cloud neither encloses a volume nor is one view, and no viewpoint is given
+        (convexity undefined).
     InvalidInputError
         On malformed points, normals or options.
 
@@ -167,8 +172,10 @@ def convexity_decomposition(
     max_depth = check_int(max_depth, name="max_depth", minimum=0, allow_none=True)
     boundary = check_option(boundary, ("mincut", "argmax"), name="boundary")
     rng = check_random_state(random_state)
-    local, _, _ = unit_frame(points)
-    return run(local, normals, options, n_parts=n_parts, max_depth=max_depth, boundary=boundary, rng=rng)
+    local, centre, scale = unit_frame(points)
+    views = per_point_viewpoints(viewpoint, len(points))
+    return run(local, normals, options, n_parts=n_parts, max_depth=max_depth, boundary=boundary, rng=rng,
+               viewpoint=None if views is None else (views - centre) / scale)
 
 
 def run(points: np.ndarray, normals: np.ndarray, options: ConvexityOptions, *, n_parts: int | None,
