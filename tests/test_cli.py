@@ -150,3 +150,37 @@ def test_demo_twice_replaces_its_outputs_and_prints_each_once(tmp_path, capsys):
         assert len(lines) == 2 and all(lines), printed.out  # no stray empty line
         written = lines[0].removeprefix("demo: wrote ").split(", ")
         assert len(written) == len(set(written)) and str(out / "demo_parts.ply") in written
+
+
+def _crossing_sheets(tmp_path):
+    """Two open sheets crossing at right angles: no inside, and no side that sees all of them."""
+    g = np.stack(np.meshgrid(np.linspace(-1, 1, 45), np.linspace(-1, 1, 45)), -1).reshape(-1, 2)
+    zeros = np.zeros(len(g))
+    points = np.vstack([np.column_stack([g[:, 0], zeros, g[:, 1]]),
+                        np.column_stack([zeros, g[:, 0], g[:, 1]])])
+    path = tmp_path / "sheets.xyz"
+    np.savetxt(path, points)
+    return path
+
+
+def test_fallback_is_one_warning_line_that_says_why_and_q_silences_it(tmp_path, capsys):
+    path = _crossing_sheets(tmp_path)
+    labels = tmp_path / "labels.txt"
+    assert main(["decompose", str(path), "--labels", str(labels)]) == 0
+    err = [line for line in capsys.readouterr().err.splitlines() if "warning" in line]
+    assert len(err) == 1
+    assert err[0].startswith("pointparts: warning: method='convexity': the cloud does not enclose a volume")
+    assert "is not a single view" in err[0] and err[0].endswith("using method='fuzzy'")
+    assert main(["-q", "decompose", str(path), "--labels", str(labels), "--overwrite"]) == 0
+    assert "warning" not in capsys.readouterr().err
+
+
+def test_viewpoint_flag_is_parsed_and_checked(cloud_xyz, tmp_path, capsys):
+    path, shape = cloud_xyz
+    with pytest.raises(SystemExit) as exc:
+        main(["decompose", str(path), "--viewpoint", "1,2"])
+    assert exc.value.code == 2 and "--viewpoint must be three numbers X,Y,Z" in capsys.readouterr().err
+    labels = tmp_path / "labels.txt"
+    assert main(["-q", "decompose", str(path), "--labels", str(labels), "--viewpoint", "0,0,9",
+                 "--normals", "orient"]) == 0
+    assert np.loadtxt(labels).shape == (len(shape.points),)

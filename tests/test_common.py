@@ -125,7 +125,8 @@ def test_estimator_nested_params_and_clone(method):
 
 
 def test_estimator_and_decompose_take_the_same_parameters():
-    front = set(inspect.signature(decompose).parameters) - {"points", "normals", "colors", "deprecated"}
+    front = set(inspect.signature(decompose).parameters) - {"points", "normals", "viewpoint", "colors",
+                                                          "deprecated"}
     estimator = set(inspect.signature(PartDecomposer).parameters) - {"deprecated"}
     assert front == estimator
 

@@ -20,7 +20,7 @@ __all__ = ["decompose_file"]
 
 def decompose_file(source: str | Path, outputs: dict[str, Path | None], *, sample: int = 50000,
                    vertices: bool = False, overwrite: bool = False, use_normals: bool = True,
-                   progress: bool = False, **options: Any) -> tuple:
+                   viewpoints: list | None = None, progress: bool = False, **options: Any) -> tuple:
     """Read ``source``, decompose it and write the outputs asked for.
 
     Parameters
@@ -37,6 +37,9 @@ def decompose_file(source: str | Path, outputs: dict[str, Path | None], *, sampl
         Replace existing outputs.
     use_normals : bool, default=True
         Give the method the file's normals (False: it estimates them, ``--no-normals``).
+    viewpoints : list of (3,) arrays, optional
+        Sensor positions (``--viewpoint``), each point assigned to one; by default the file's
+        own (a PCD ``VIEWPOINT``), if any.
     progress : bool, default=False
         Show the stages on stderr.
     **options
@@ -91,9 +94,11 @@ def decompose_file(source: str | Path, outputs: dict[str, Path | None], *, sampl
     if output is not None and not mesh_out:
         _check_can_hold(output, data)
     from ._decompose import decompose
+    from .convexity.carving import assign_viewpoints
 
     normals = data.normals if use_normals else None
-    result = decompose(data.points, normals, colors=data.colors, progress=progress, **options)
+    viewpoint = data.viewpoint if viewpoints is None else assign_viewpoints(data.points, viewpoints)
+    result = decompose(data.points, normals, viewpoint, colors=data.colors, progress=progress, **options)
     seconds = time.perf_counter() - start
     if output is not None:
         write_result_points(output, data, result, overwrite=overwrite)

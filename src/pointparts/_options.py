@@ -225,8 +225,9 @@ class Method:
     options : type[MethodOptions]
     run : callable
         ``run(points, normals, options, *, n_parts, max_depth, boundary, rng, n_jobs, colors,
-        stage)`` on valid input in the unit frame (points (n, 3), unit normals (n, 3), colours
-        (n, 3) in [0, 1] or None); returns a
+        stage, viewpoint)`` on valid input in the unit frame (points (n, 3), unit normals (n, 3),
+        colours (n, 3) in [0, 1] or None, the sensor position of every point (n, 3) or None);
+        returns a
         ``Decomposition`` or raises ``NotClosedError`` when the method does not apply.
     summary : str
         One line for ``--help``.

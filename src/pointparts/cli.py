@@ -5,6 +5,7 @@ from __future__ import annotations
 import argparse
 import functools
 import logging
+import math
 import os
 import signal
 import sys
@@ -15,6 +16,7 @@ from collections.abc import Sequence
 from pathlib import Path
 
 from . import __version__
+from ._decompose import NORMALS_POLICIES
 from .errors import InvalidInputError, PointpartsError
 
 log = logging.getLogger("pointparts")
@@ -40,6 +42,8 @@ def _add_decompose_options(p: argparse.ArgumentParser, *, parts: bool = True) ->
                    help="boundaries between parts by minimum cut, or the most likely part (default: mincut)")
     g.add_argument("--smooth-normals", action="store_true",
                    help="replace given normals by PCA normals signed like them (smooths facet noise)")
+    g.add_argument("--normals", choices=NORMALS_POLICIES, default="auto", dest="normals_policy",
+                   help="given normals: use, orient their signs, ignore; auto: orient when inconsistent")
     g.add_argument("--fallback", default="fuzzy", metavar="METHOD|none",
                    help="method to run when the chosen one does not apply, e.g. convexity on a cloud "
                         "that encloses no volume; none: fail instead (default: fuzzy)")
@@ -99,7 +103,7 @@ def _method_kwargs(args: argparse.Namespace) -> dict:
         raise InvalidInputError(msg)
     return dict(method=chosen().replace(**values), n_parts=getattr(args, "parts", None), max_depth=args.depth,
                 boundary=args.boundary, smooth_normals=args.smooth_normals, fallback=fallback,
-                random_state=args.seed)
+                random_state=args.seed, normals_policy=args.normals_policy)
 
 
 def _add_global_options(p: argparse.ArgumentParser, *, default: object) -> None:
@@ -146,6 +150,9 @@ def build_parser() -> argparse.ArgumentParser:
                    help="use a mesh's vertices (area-weighted normals) instead of sampling its surface")
     g.add_argument("--no-normals", action="store_true",
                    help="ignore the normals of the input; the method estimates them")
+    g.add_argument("--viewpoint", action="append", type=_parse_viewpoint, default=None, metavar="X,Y,Z",
+                   help="sensor position of a scan (repeatable: a cloud merged from several scans); "
+                        "default: the PCD VIEWPOINT, else estimated for a cloud that encloses no volume")
     _add_decompose_options(p)
     p.set_defaults(func=_run_decompose)
 
@@ -195,6 +202,14 @@ def build_parser() -> argparse.ArgumentParser:
                    help="per-model target counts, line i for model i (the benchmark's nSeg-ByModel.txt)")
     p.add_argument("--no-normals", action="store_true",
                    help="do not give the method the face normals; it estimates them")
+    p.add_argument("--scan", action="store_true",
+                   help="score single-view depth scans of the meshes (one seeded viewpoint each)")
+    p.add_argument("--noise", type=float, default=0.0, metavar="R",
+                   help="with --scan: depth noise along the rays, a fraction of the box diagonal")
+    p.add_argument("--outliers", type=float, default=0.0, metavar="F",
+                   help="with --scan: outliers in the bounding box, a fraction of the points")
+    p.add_argument("--flip-normals", choices=("random", "view"), default=None,
+                   help="spoil the normals' signs: at random, or all facing a random viewpoint")
     p.add_argument("--weighting", choices=("area", "faces"), default="area",
                    help="measure of a face set in the metrics (default: area)")
     p.add_argument("--workers", "--jobs", type=int, default=1, metavar="N", dest="jobs",
@@ -252,6 +267,17 @@ def _write_views(result, points, png: Path | None, html: Path | None, *, overwri
             continue
         written.append(path)
     return written
+
+
+def _parse_viewpoint(text: str) -> list[float]:
+    try:
+        values = [float(v) for v in text.split(",")]
+    except ValueError:
+        values = []
+    if len(values) != 3 or not all(map(math.isfinite, values)):
+        msg = f"--viewpoint must be three numbers X,Y,Z, got {text!r}"
+        raise argparse.ArgumentTypeError(msg)
+    return values
 
 
 def _parse_size(text: str) -> tuple[int, int]:
@@ -342,6 +368,7 @@ def _decompose_file(args: argparse.Namespace, source: Path, outputs: dict[str, P
     data, result, _ = decompose_file(source, outputs, sample=getattr(args, "sample", 50000),
                                      vertices=getattr(args, "vertices", False), overwrite=overwrite,
                                      use_normals=not getattr(args, "no_normals", False),
+                                     viewpoints=getattr(args, "viewpoint", None),
                                      progress=not args.quiet, **method_kwargs)
     return data, result
 
@@ -405,10 +432,18 @@ def _run_benchmark(args: argparse.Namespace) -> int:
             if (args.report / name).exists():
                 msg = f"{args.report / name} exists; use --overwrite to replace it"
                 raise FileExistsError(msg)
+    from .evaluation.scan import ScanSettings
+
+    if not args.scan and (args.noise or args.outliers):
+        raise InvalidInputError("--noise and --outliers need --scan")
+    scan = None
+    if args.scan:
+        scan = ScanSettings(noise=args.noise, outliers=args.outliers, flip=args.flip_normals)
     result = run_benchmark(args.data, ids=args.ids, n_points=args.points, parts=args.parts,
                            use_normals=not args.no_normals, weighting=args.weighting, counts=args.counts,
                            method_options=options, random_state=seed, jobs=args.jobs,
-                           scheduler=args.scheduler)
+                           scheduler=args.scheduler, scan=scan,
+                           flip_normals=None if args.scan else args.flip_normals)
     Console().print(result.summary_table())
     print(f"benchmark: mean Rand Index error {result.mean()['ri']:.3f} (human vs human "
           f"{result.mean('human')['ri']:.3f}) over {len(result.models)} models, {result.seconds:.1f} s")

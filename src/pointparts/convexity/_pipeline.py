@@ -31,6 +31,7 @@ from ..graph.geodesic import geodesic_distances
 from ..graph.neighborhood import _knn_graph, symmetrize
 from ..result import Decomposition, PartTree, relabel_sequential, subtree_sizes
 from ..sampling import random_subset
+from .carving import carved_grid, estimate_viewpoint, hidden_from, orient_towards, per_point_viewpoints
 from .inside import OccupancyGrid, _occupancy_grid
 from .merge import MergeRule, MergeTree, limit_depth, members, merge_pieces, over_segment, tree_from_merges
 from .visibility import _farthest_point_samples, _visibility_matrix
@@ -44,6 +45,9 @@ _GRAPH_NEIGHBOURS = 8
 
 _BAND_NEIGHBOURS = 32
 """Neighbours per point that decide whether it lies on a boundary between parts."""
+
+_MAX_HIDDEN = 0.1
+"""An open cloud with more of its points hidden from its estimated viewpoint is not one view."""
 
 
 @dataclass(frozen=True)
@@ -105,9 +109,10 @@ def convexity_decomposition(
     max_depth: int | None = None,
     boundary: str = "mincut",
     random_state: int | np.random.Generator | None = 0,
+    viewpoint: Any = None,
     **changes: Any,
 ) -> Decomposition:
-    """Decompose an oriented, closed cloud into weakly convex parts; see :mod:`pointparts.convexity`.
+    """Decompose an oriented cloud into weakly convex parts; see :mod:`pointparts.convexity`.
 
     Parameters
     ----------
@@ -125,6 +130,9 @@ def convexity_decomposition(
         Min-cut boundaries between the final parts, or the nearest sample's label.
     random_state : int, Generator or None, default=0
         Seed of the random subset, the grid's probes and the over-segmentation's k-means.
+    viewpoint : (3,) or (n, 3) array-like, optional
+        The sensor position (of the cloud, or of every point); a single view is carved along
+        its rays (:mod:`pointparts.convexity.carving`), from a viewpoint estimated without it.
     **changes
         Options to change, by name (``n_samples=500``), applied to ``options``.
 
@@ -135,7 +143,8 @@ def convexity_decomposition(
     Raises
     ------
     NotClosedError
-        When the cloud does not enclose a volume (convexity undefined).
+        When the cloud neither encloses a volume nor is one view, and no viewpoint is given
+        (convexity undefined).
     InvalidInputError
         On malformed points, normals or options.
 
@@ -163,28 +172,31 @@ def convexity_decomposition(
     max_depth = check_int(max_depth, name="max_depth", minimum=0, allow_none=True)
     boundary = check_option(boundary, ("mincut", "argmax"), name="boundary")
     rng = check_random_state(random_state)
-    local, _, _ = unit_frame(points)
-    return run(local, normals, options, n_parts=n_parts, max_depth=max_depth, boundary=boundary, rng=rng)
+    local, centre, scale = unit_frame(points)
+    views = per_point_viewpoints(viewpoint, len(points))
+    return run(local, normals, options, n_parts=n_parts, max_depth=max_depth, boundary=boundary, rng=rng,
+               viewpoint=None if views is None else (views - centre) / scale)
 
 
 def run(points: np.ndarray, normals: np.ndarray, options: ConvexityOptions, *, n_parts: int | None,
         max_depth: int | None, boundary: str, rng: np.random.Generator, n_jobs: int | None = None,
-        colors: np.ndarray | None = None, stage: Callable[[str], Any] | None = None) -> Decomposition:
+        colors: np.ndarray | None = None, stage: Callable[[str], Any] | None = None,
+        viewpoint: np.ndarray | None = None) -> Decomposition:
     """The method on valid input in the unit frame (the registry's entry; see :class:`pointparts.Method`).
 
     ``n_jobs`` and ``colors`` are not read: the method has no parallel stage and no colour cue.
+    ``viewpoint`` (n, 3), the sensor position of every point, or None: a cloud that encloses
+    no volume is carved along its sensor rays (:mod:`.carving`), from these viewpoints or
+    from one estimated.
     """
     stage = stage or (lambda name: nullcontext())
     all_points, all_normals, keep = points, normals, None
     if len(points) > options.max_points:
         keep = random_subset(points, options.max_points, rng)
         points, normals = points[keep], normals[keep]
+        viewpoint = None if viewpoint is None else viewpoint[keep]
     with stage("occupancy grid"):
-        grid = _occupancy_grid(points, normals, resolution=options.resolution, rng=rng)
-    if not grid.closed:
-        msg = (f"the cloud does not enclose a volume (not closed, or normals not oriented; grid ambiguity "
-               f"{grid.ambiguity:.2f}), so convexity is undefined")
-        raise NotClosedError(msg)
+        grid, normals, occupancy = _occupancy(points, normals, viewpoint, options, rng)
     with stage("lines of sight"):
         samples = _Samples.build(points, normals, grid, options)
     with stage("pieces and merges"):
@@ -193,11 +205,56 @@ def run(points: np.ndarray, normals: np.ndarray, options: ConvexityOptions, *, n
     with stage("labels of every point"):
         result = _label_points(points, normals, samples, pieces, merge, tree_nodes, boundary, options)
     params = {**asdict(options), "n_parts": n_parts, "boundary": boundary, "n_auto": int(merge.n_auto),
-              "grid_ambiguity": float(grid.ambiguity)}
+              "grid_ambiguity": float(grid.ambiguity), "occupancy": occupancy}
     result = Decomposition(labels=result.labels, tree=result.tree, membership=result.membership,
                            boundary_mask=result.boundary_mask, base_indices=result.base_indices,
                            patch=result.patch, normals=result.normals, params=params)
     return result if keep is None else result.carried_to(all_points, all_normals, keep)
+
+
+def _occupancy(points: np.ndarray, normals: np.ndarray, viewpoint: np.ndarray | None,
+               options: ConvexityOptions, rng: np.random.Generator) -> tuple[OccupancyGrid, np.ndarray, str]:
+    """The occupancy grid, the normals to use with it, and how it was made.
+
+    A single view (almost no point hidden from its viewpoint, given or estimated) is carved
+    along its rays, with its normals facing the sensor. Anything else gets the winding-number
+    grid; when that finds no closed surface, the cloud is carved from its given viewpoints.
+    """
+    if viewpoint is not None and _behind(points, viewpoint):
+        warnings.warn("the viewpoint given has points on every side of it (a default of 0, 0, 0 in a file?): "
+                      "not used", PointpartsWarning, stacklevel=4)
+        viewpoint = None
+    if viewpoint is None:
+        estimate, hidden = estimate_viewpoint(points)
+        single, source = np.broadcast_to(estimate, points.shape), "carved from an estimated viewpoint"
+    else:
+        views = np.unique(viewpoint, axis=0)
+        hidden = hidden_from(points, views[0]) if len(views) == 1 else 1.0
+        single, source = viewpoint, "carved from the given viewpoint"
+    if hidden <= _MAX_HIDDEN:
+        log.info("convexity: a single view (%.1f%% of the points hidden from %s at %s in the unit frame): "
+                 "occupancy carved along its rays", 100 * hidden, "the estimated viewpoint"
+                 if viewpoint is None else "its viewpoint", np.round(single[0], 2).tolist())
+        grid = carved_grid(points, single, resolution=options.resolution, random_state=rng)
+        return grid, orient_towards(points, normals, single), source
+    grid = _occupancy_grid(points, normals, resolution=options.resolution, rng=rng)
+    if grid.closed:
+        return grid, normals, "winding number"
+    if viewpoint is None:
+        msg = (f"the cloud does not enclose a volume (grid ambiguity {grid.ambiguity:.2f}: not closed, or "
+               f"normals not oriented) and is not a single view ({hidden:.0%} of the points hidden from "
+               f"the best viewpoint found), so convexity is undefined without its viewpoints")
+        raise NotClosedError(msg)
+    log.info("convexity: the cloud encloses no volume; occupancy carved from its %d viewpoints",
+             len(np.unique(viewpoint, axis=0)))
+    grid = carved_grid(points, viewpoint, resolution=options.resolution, random_state=rng)
+    return grid, orient_towards(points, normals, viewpoint), "carved from the given viewpoints"
+
+
+def _behind(points: np.ndarray, viewpoint: np.ndarray) -> bool:
+    """Whether some point lies behind its viewpoint, looking from each viewpoint at the cloud's centre."""
+    forward = points.mean(axis=0) - viewpoint
+    return bool((np.einsum("ij,ij->i", points - viewpoint, forward) <= 0).any())
 
 
 @dataclass(frozen=True)

@@ -156,8 +156,12 @@ def fuzzy_decomposition(
 
 def run(points: np.ndarray, normals: np.ndarray, options: FuzzyOptions, *, n_parts: int | None,
         max_depth: int | None, boundary: str, rng: np.random.Generator, n_jobs: int | None = -1,
-        colors: np.ndarray | None = None, stage: Callable[[str], Any] | None = None) -> Decomposition:
-    """The method on valid input in the unit frame (the registry's entry; see :class:`pointparts.Method`)."""
+        colors: np.ndarray | None = None, stage: Callable[[str], Any] | None = None,
+        viewpoint: np.ndarray | None = None) -> Decomposition:
+    """The method on valid input in the unit frame (the registry's entry; see :class:`pointparts.Method`).
+
+    ``viewpoint`` is not read: the fuzzy method needs no inside.
+    """
     stage = stage or (lambda name: nullcontext())
     with stage("simplifying"):
         base = _simplify(points, options.base_size)
