@@ -371,7 +371,7 @@ class PartDecomposer:
 
     def fit(self, points: Any, normals: Any = None, viewpoint: Any = None,
             colors: Any = None) -> PartDecomposer:
-        """Decompose ``points`` (n, 3) with optional ``normals``, ``viewpoint`` and ``colors``; return self."""
+        """Decompose ``points`` (n, 3), with optional ``normals``, ``viewpoint``, ``colors``; return self."""
         self.result_ = decompose(points, normals, viewpoint, colors=colors, **self.get_params(deep=False))
         self.labels_ = self.result_.labels
         self.hierarchy_ = self.result_.tree
