@@ -31,10 +31,10 @@ STAGES = [  # (row, function names that do it: the first one found is used)
     ("occupancy grid", ("_occupancy_grid", "occupancy_grid"), ""),
     ("  winding numbers (libigl)", ("_winding_number", "winding_number"), ""),
     ("  shell", ("_shell",), ""),
-    ("distance transforms (all)", ("distance_transform_edt",), ""),
+    ("distance transforms (all; old: shell and clearance)", ("distance_transform_edt",), ""),
     ("farthest-point samples", ("_farthest_point_samples", "farthest_point_samples"), ""),
     ("visibility (sphere tracing)", ("_trace",), "minus clearance"),
-    ("sample graph + edge distances", ("_knn_graph", "knn_graph"), "plus edges"),
+    ("sample graph + edge distances", ("_knn_graph", "knn_graph"), "plus edges"),  # old: and the cut's
     ("geodesics (all pairs, samples)", ("geodesic_distances",), ""),
     ("spectral over-segmentation", ("over_segment",), ""),
     ("thickness (inner radius)", ("inner_radius",), ""),
@@ -118,21 +118,24 @@ def main(argv: list[str] | None = None) -> int:
         kind = "estimated" if args.no_normals else "given"
         print(f"\n{n:,} points, normals {kind}; baseline {new['baseline']:.3f} s"
               + (f" (old run: {old['baseline']:.3f} s)" if old else ""))
-        head = f"{'stage':<34}{'s':>8}{'x base':>8}{'share':>7}"
+        head = f"{'stage':<50}{'s':>8}{'x base':>8}{'share':>7}"
         print(head + (f"{'old s':>8}{'x base':>8}{'new/old':>8}" if old else ""))
-        rows = [*dict.fromkeys([*t_old, *t_new])]
+        rows = [row for row, _, _ in STAGES if row in t_old or row in t_new]
         for row in rows:
             a = t_new.get(row, 0.0)
-            line = f"{row:<34}{a:>8.3f}{a / new['baseline']:>8.2f}{a / new['total']:>7.0%}"
+            line = f"{row:<50}{a:>8.3f}{a / new['baseline']:>8.2f}{a / new['total']:>7.0%}"
             if old:
                 b = t_old.get(row, 0.0)
                 line += f"{b:>8.3f}{b / old['baseline']:>8.2f}" + (f"{a / b:>8.2f}" if b > 0 else f"{'-':>8}")
             print(line)
-        line = f"{'decompose (total)':<34}{new['total']:>8.3f}{new['total'] / new['baseline']:>8.2f}{1:>7.0%}"
+        line = f"{'decompose (total)':<50}{new['total']:>8.3f}{new['total'] / new['baseline']:>8.2f}{1:>7.0%}"
         if old:
-            line += (f"{old['total']:>8.3f}{old['total'] / old['baseline']:>8.2f}"
-                     f"{(new['total'] / new['baseline']) / (old['total'] / old['baseline']):>8.2f}")
+            line += f"{old['total']:>8.3f}{old['total'] / old['baseline']:>8.2f}"
+            line += f"{new['total'] / old['total']:>8.2f}"
         print(line)
+        if old:
+            ratio = (new["total"] / new["baseline"]) / (old["total"] / old["baseline"])
+            print(f"new / old, each as a multiple of its own process's baseline: {ratio:.2f}")
         memory = f"peak RSS {new['peak_rss_mb']:.0f} MB"
         print(memory + (f" (old {old['peak_rss_mb']:.0f} MB)" if old else ""))
     print("\nload average after " + ", ".join(f"{x:.2f}" for x in os.getloadavg()))
