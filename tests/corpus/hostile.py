@@ -15,6 +15,7 @@ import re
 import struct
 import sys
 import zipfile
+import zlib
 from collections.abc import Callable
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -102,19 +103,37 @@ def npz(**arrays) -> bytes:
     return buf.getvalue()
 
 
-def npz_bomb() -> bytes:
-    """A valid ``points`` and an unused member declaring 4 GB (about 4 MB compressed)."""
+class _Precompressed:
+    """Stands in for zipfile's compressor: the data written is already a raw deflate stream."""
+
+    def compress(self, data: bytes) -> bytes:
+        return data
+
+    def flush(self) -> bytes:
+        return b""
+
+
+def npz_bomb(chunks: int = 240) -> bytes:
+    """A valid ``points`` and an unused member of 4 GB of zeros (about 4 MB compressed).
+
+    The 16 MB chunk of zeros is deflated once, ending in a full flush (a byte-aligned point
+    after which nothing refers back), so the stream of ``chunks`` copies is valid deflate data;
+    the member's CRC is not filled in (a reader that checks shapes first never gets there).
+    """
+    head = io.BytesIO()
+    np.lib.format.write_array_header_1_0(head, {"descr": "<f8", "fortran_order": False,
+                                                "shape": (chunks << 21,)})
+    deflate = zlib.compressobj(9, zlib.DEFLATED, -15)
+    start = deflate.compress(head.getvalue()) + deflate.flush(zlib.Z_FULL_FLUSH)
+    chunk = deflate.compress(bytes(1 << 24)) + deflate.flush(zlib.Z_FULL_FLUSH)
+    stream = start + chunk * chunks + deflate.flush()
     buf = io.BytesIO()
     with zipfile.ZipFile(buf, "w", compression=zipfile.ZIP_DEFLATED) as z:
         z.writestr("points.npy", npy(np.asarray(GRID, float)))
-        head = io.BytesIO()
-        np.lib.format.write_array_header_1_0(head, {"descr": "<f8", "fortran_order": False,
-                                                    "shape": (500_000_000,)})
         with z.open("junk.npy", "w", force_zip64=True) as f:
-            f.write(head.getvalue())
-            chunk = bytes(1 << 24)
-            for _ in range(240):
-                f.write(chunk)
+            f._compressor = _Precompressed()
+            f.write(stream)
+            f._file_size = len(head.getvalue()) + (chunks << 24)
     return buf.getvalue()
 
 
@@ -243,7 +262,7 @@ CASES: list[Case] = [
                                   body=bytes(100)),
          r"the NPY header's shape \(4611686018427387904, 4611686018427387904\) of float64 need at least "
          r"[\d.e+]+ TB but the file holds 100 bytes of data", kind="bomb"),
-    Case("bomb_member.npz", npz_bomb(), E("array 'junk' must have shape (24,) like the points, got (500000000,)"),
+    Case("bomb_member.npz", npz_bomb(), E("array 'junk' must have shape (24,) like the points, got (503316480,)"),
          kind="bomb"),
     Case("bomb_points.npz", npz_lying_member(),
          E("NPZ member 'points.npy' of shape (100000000000, 3) need at least 2.18 TB but the file holds ")
