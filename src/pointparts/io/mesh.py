@@ -162,7 +162,7 @@ def write_off(file: str | os.PathLike | IO[bytes], data: PointCloudData) -> None
         file.write(out)
 
 
-def _obj_index(name: str, no: int, token: bytes, n_before: int) -> int:
+def _obj_index(name: str, no: int, token: bytes, n_before: int, n_lines: int) -> int:
     """0-based vertex index of an OBJ face corner ``v``, ``v/t``, ``v//n`` or ``v/t/n``."""
     head = token.split(b"/", 1)[0]
     try:
@@ -179,6 +179,9 @@ def _obj_index(name: str, no: int, token: bytes, n_before: int) -> int:
                    "before it")
             raise FileFormatError(msg)
         return n_before + i
+    if i > n_lines:
+        msg = f"{name}: line {no}: face refers to vertex {i}, but the file has only {n_lines} lines"
+        raise FileFormatError(msg)
     return i - 1
 
 
@@ -225,7 +228,8 @@ def read_obj(file: str | os.PathLike | IO[bytes]) -> PointCloudData:
     tris: list[tuple[int, int, int]] = []
     corners_line: list[int] = []
     pending = b""
-    for no, line in enumerate(raw.split(b"\n"), start=1):
+    lines = raw.split(b"\n")
+    for no, line in enumerate(lines, start=1):
         line = pending + line.split(b"#", 1)[0].strip()
         if line.endswith(b"\\"):
             pending = line[:-1] + b" "
@@ -247,7 +251,7 @@ def read_obj(file: str | os.PathLike | IO[bytes]) -> PointCloudData:
             if len(tok) < 4:
                 msg = f"{name}: line {no}: a face needs at least 3 vertices, got {len(tok) - 1}"
                 raise FileFormatError(msg)
-            idx = [_obj_index(name, no, t, len(verts)) for t in tok[1:]]
+            idx = [_obj_index(name, no, t, len(verts), len(lines)) for t in tok[1:]]
             tris.extend((idx[0], idx[k], idx[k + 1]) for k in range(1, len(idx) - 1))
             corners_line.extend([no] * (len(idx) - 2))
     points = np.array(verts, dtype=np.float64).reshape(-1, 3)

@@ -39,8 +39,9 @@ def _header(name: str, fp: IO[bytes], what: str) -> tuple[tuple[int, ...], np.dt
             shape, fortran, dtype = fmt.read_array_header_2_0(fp)
         else:
             shape, fortran, dtype = fmt._read_array_header(fp, version)
-    except (ValueError, TypeError, OSError, EOFError, SyntaxError, zipfile.BadZipFile) as exc:
-        msg = f"{name}: not a valid {what}: {str(exc).splitlines()[0]}"
+    except Exception as exc:  # numpy's header parser raises ValueError, TokenError, KeyError, ...
+        text = str(exc).splitlines()[0] if str(exc) else type(exc).__name__
+        msg = f"{name}: not a valid {what}: {text}"
         raise FileFormatError(msg) from None
     if dtype.hasobject:
         msg = f"{name}: not a valid {what}: it holds Python objects (pickled data is never loaded)"
