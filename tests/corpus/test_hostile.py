@@ -76,15 +76,15 @@ def test_case(case, tmp_path, capsys):
 
 
 def test_bombs_stay_small_in_a_fresh_process(tmp_path):
-    """Every memory bomb in one fresh process: its peak resident memory (numpy and scipy
-    included) stays under 200 MB, so no bomb allocated what its header declared."""
+    """Every memory bomb in one fresh process: its peak resident memory (VmHWM, numpy and
+    scipy included) stays under 200 MB, so no bomb allocated what its header declared."""
     bombs = [c for c in CASES if c.kind == "bomb"]
     paths = [str(c.make(tmp_path)) for c in bombs]
     code = textwrap.dedent(f"""
-        import resource, sys
         from pointparts.cli import main
         statuses = [main(["-q", "decompose", p, "--labels", p + ".txt"]) for p in {paths!r}]
-        print(statuses, resource.getrusage(resource.RUSAGE_SELF).ru_maxrss)
+        hwm = next(line for line in open("/proc/self/status") if line.startswith("VmHWM"))
+        print(statuses, hwm.split()[1])
     """)
     env = dict(os.environ, PYTHONPATH=os.pathsep.join(sys.path))
     run = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, env=env, check=True)
