@@ -20,8 +20,8 @@ from pointparts import cli, datasets
 
 SIGNALS = {"SIGTERM": (signal.SIGTERM, 143), "SIGINT": (signal.SIGINT, 130), "SIGKILL": (signal.SIGKILL, -9)}
 # the line printed (with -v) when a stage ends, so the run is inside the next stage
-STAGES = {"reading": None, "neighbourhood": "simplifying", "shortest paths": "edge distances",
-          "clustering": "shortest paths"}
+STAGES = {"reading": "pointparts: reading", "neighbourhood": "simplifying",
+          "shortest paths": "edge distances", "clustering": "shortest paths"}
 
 
 def _session(sid: int) -> list[int]:
@@ -48,7 +48,7 @@ def cloud(tmp_path_factory) -> Path:
     return path
 
 
-def _kill_during(cloud: Path, out: Path, after: str | None, sig: int, *,
+def _kill_during(cloud: Path, out: Path, after: str, sig: int, *,
                  workers: bool = False) -> tuple[int, str, list[int]]:
     """Run a fuzzy decomposition, send ``sig`` to it once the line ``after`` is printed (and,
     with ``workers``, once its worker processes run); return (status, stderr, processes left)."""
@@ -56,17 +56,14 @@ def _kill_during(cloud: Path, out: Path, after: str | None, sig: int, *,
     run = subprocess.Popen([sys.executable, "-m", "pointparts", "-v", "decompose", str(cloud), "--method",
                             "fuzzy", "-o", str(out / "parts.ply"), "--labels", str(out / "labels.txt")],
                            stderr=subprocess.PIPE, text=True, env=env, start_new_session=True)
-    if after is not None:
-        for line in run.stderr:
-            if after in line:
-                break
+    for line in run.stderr:
+        if after in line:
+            break
     deadline = time.monotonic() + 30
     while workers and len(_session(run.pid)) < 2 and time.monotonic() < deadline:
         time.sleep(0.05)
     if workers:
         assert len(_session(run.pid)) >= 2
-    else:
-        time.sleep(0.5)
     os.kill(run.pid, sig)
     err = run.stderr.read()
     status = run.wait(timeout=60)

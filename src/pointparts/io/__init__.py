@@ -278,6 +278,7 @@ def read_points(path: str | os.PathLike, *, sample: int = 50000, vertices: bool 
         msg = f"{name}: file is empty"
         raise FileFormatError(msg)
     _check_not_compressed(name, path, ext)
+    log.debug("reading %s", name)
     try:
         data = reader(path)
     except OSError as exc:
