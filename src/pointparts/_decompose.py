@@ -17,6 +17,7 @@ from dataclasses import replace
 from typing import Any
 
 import numpy as np
+from scipy.spatial import cKDTree
 
 from . import convexity as _convexity  # noqa: F401  (registers the method)
 from . import fuzzy as _fuzzy  # noqa: F401  (registers the method)
@@ -41,8 +42,8 @@ __all__ = ["MIN_POINTS", "NORMALS_POLICIES", "PartDecomposer", "decompose"]
 NORMALS_POLICIES = ("auto", "use", "orient", "ignore")
 """What decompose() does with given normals (see its ``normals_policy``)."""
 
-_MAX_INCONSISTENT = 0.03
-"""Given normals of which more disagree in sign with their spanning-tree orientation are re-oriented."""
+_MAX_SIGN_FLIPS = 0.005
+"""Given normals are re-oriented when more of their tangent neighbour pairs than this disagree in sign."""
 
 log = logging.getLogger(__name__)
 
@@ -239,19 +240,29 @@ def _apply_normals_policy(points: np.ndarray, normals: np.ndarray,
     if policy == "ignore":
         log.info("normals: given normals ignored (normals_policy='ignore'); estimating them")
         return None, "estimated"
-    oriented = orient_normals(points, normals)
     if policy == "orient":
         log.info("normals: given normals re-oriented by a spanning tree (normals_policy='orient')")
-        return oriented, "orient"
-    flipped = float(np.mean(np.einsum("ij,ij->i", oriented, normals) < 0))
-    inconsistent = min(flipped, 1.0 - flipped)
-    if inconsistent > _MAX_INCONSISTENT:
-        log.info("normals: %.0f%% of the given normals disagree in sign with a consistent orientation "
-                 "(arbitrary, or facing a sensor): re-oriented by a spanning tree", 100 * inconsistent)
-        return oriented, "orient"
-    log.info("normals: the given normals are consistently oriented (%.1f%% disagree): used as given",
-             100 * inconsistent)
+        return orient_normals(points, normals), "orient"
+    flips = _sign_flips(points, normals)
+    if flips > _MAX_SIGN_FLIPS:
+        log.info("normals: %.1f%% of the neighbours on one tangent plane disagree in sign (arbitrary, or "
+                 "facing a sensor): re-oriented by a spanning tree", 100 * flips)
+        return orient_normals(points, normals), "orient"
+    log.info("normals: the given normals are consistently oriented (%.2f%% of tangent neighbours disagree): "
+             "used as given", 100 * flips)
     return normals, "use"
+
+
+def _sign_flips(points: np.ndarray, normals: np.ndarray, n_neighbors: int = 8) -> float:
+    """Share of neighbour pairs on one tangent plane (normals within 37°, the edge within 17° of
+    the plane) whose normals point to opposite sides: about 0 for oriented normals, half for
+    random signs, a percent or more for normals facing one viewpoint (along its silhouette)."""
+    dist, idx = cKDTree(points).query(points, k=n_neighbors + 1)
+    dots = np.einsum("ik,ijk->ij", normals, normals[idx[:, 1:]])
+    edge = points[idx[:, 1:]] - points[:, None, :]
+    off_plane = np.abs(np.einsum("ik,ijk->ij", normals, edge)) / np.maximum(dist[:, 1:], 1e-300)
+    tangent = (np.abs(dots) > 0.8) & (off_plane < 0.3)
+    return float(np.count_nonzero((dots < 0) & tangent) / max(np.count_nonzero(tangent), 1))
 
 
 def _apply_deprecated(keywords: dict[str, Any], options: MethodOptions,
