@@ -33,7 +33,7 @@ from ._validation import (
 )
 from .convexity.carving import per_point_viewpoints
 from .errors import InvalidInputError, NotClosedError, NotFittedError, PointpartsWarning
-from .normals import estimate_normals, orient_normals
+from .normals import estimate_normals
 from .normals import smooth_normals as _smooth_normals
 from .result import Decomposition
 
@@ -242,15 +242,26 @@ def _apply_normals_policy(points: np.ndarray, normals: np.ndarray,
         return None, "estimated"
     if policy == "orient":
         log.info("normals: given normals re-oriented by a spanning tree (normals_policy='orient')")
-        return orient_normals(points, normals), "orient"
+        return _reoriented(points, normals), "orient"
     flips = _sign_flips(points, normals)
     if flips > _MAX_SIGN_FLIPS:
         log.info("normals: %.1f%% of the neighbours on one tangent plane disagree in sign (arbitrary, or "
                  "facing a sensor): re-oriented by a spanning tree", 100 * flips)
-        return orient_normals(points, normals), "orient"
+        return _reoriented(points, normals), "orient"
     log.info("normals: the given normals are consistently oriented (%.2f%% of tangent neighbours disagree): "
              "used as given", 100 * flips)
     return normals, "use"
+
+
+def _reoriented(points: np.ndarray, normals: np.ndarray) -> np.ndarray:
+    """The given normals (n, 3), each signed like the cloud's PCA normals oriented by a spanning tree.
+
+    The tree is grown on the PCA normals, which are smooth across creases; grown on exact facet
+    normals it flips whole faces across creases of 90° or more (``tests/test_normals.py``).
+    """
+    sign = np.sign(np.einsum("ij,ij->i", normals, estimate_normals(points)))
+    sign[sign == 0] = 1.0
+    return normals * sign[:, None]
 
 
 def _sign_flips(points: np.ndarray, normals: np.ndarray, n_neighbors: int = 8) -> float:

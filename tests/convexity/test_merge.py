@@ -157,17 +157,26 @@ def test_large_cloud_is_decomposed_on_a_subset_and_every_point_labelled():
     assert rand_index_error(shuffled.labels, sub.labels[perm]) < 0.01
 
 
-def test_open_cloud_raises_and_decompose_falls_back(flat_plane):
-    with pytest.raises(NotClosedError, match="does not enclose a volume"):
-        convexity_decomposition(flat_plane.points, flat_plane.normals, **FAST)
+def test_open_cloud_is_carved_or_raises_and_decompose_falls_back(flat_plane):
+    """A flat square is one view (carved, one convex part); two crossing sheets are neither closed
+    nor one view: the method raises and decompose falls back, saying why."""
+    flat = convexity_decomposition(flat_plane.points, flat_plane.normals, **FAST)
+    assert flat.params["occupancy"] == "carved from an estimated viewpoint" and flat.n_parts == 1
+    g = np.stack(np.meshgrid(np.linspace(-1, 1, 40), np.linspace(-1, 1, 40)), -1).reshape(-1, 2)
+    zeros = np.zeros(len(g))
+    sheets = np.vstack([np.column_stack([g[:, 0], zeros, g[:, 1]]),
+                        np.column_stack([zeros, g[:, 0], g[:, 1]])])
+    normals = np.vstack([np.tile([0.0, 1, 0], (len(g), 1)), np.tile([1.0, 0, 0], (len(g), 1))])
+    with pytest.raises(NotClosedError, match="does not enclose a volume .* and is not a single view"):
+        convexity_decomposition(sheets, normals, **FAST)
     with pytest.raises(NotClosedError):
-        decompose(flat_plane.points, flat_plane.normals, fallback=None)
+        decompose(sheets, normals, fallback=None)
     with warnings.catch_warnings(record=True) as caught:
         warnings.simplefilter("always")
-        result = decompose(flat_plane.points, flat_plane.normals, method="convexity")
+        result = decompose(sheets, normals, method="convexity")
     assert any(issubclass(w.category, PointpartsWarning) and "not enclose" in str(w.message) for w in caught)
     assert result.params["method"] == "fuzzy" and result.params["fell_back_from"] == "convexity"
-    assert result.labels.shape == (len(flat_plane.points),)
+    assert result.labels.shape == (len(sheets),)
 
 
 @pytest.mark.slow
