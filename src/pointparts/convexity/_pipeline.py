@@ -214,30 +214,34 @@ def _occupancy(points: np.ndarray, normals: np.ndarray, viewpoint: np.ndarray | 
                options: ConvexityOptions, rng: np.random.Generator) -> tuple[OccupancyGrid, np.ndarray, str]:
     """The occupancy grid, the normals to use with it, and how it was made.
 
-    A single view (almost no point hidden from its viewpoint, given or estimated) is carved
-    along its rays, with its normals facing the sensor. Anything else gets the winding-number
-    grid; when that finds no closed surface, the cloud is carved from its given viewpoints.
+    A single view from a given viewpoint (almost no point hidden from it) is carved along its
+    rays, with its normals facing the sensor. Anything else gets the winding-number grid first
+    (a thin closed object can hide few points from one side: psb 142 and 143 hide 9 and 5 %);
+    when it finds no closed surface, the cloud is carved from its given viewpoints, or from an
+    estimated one when it is a single view.
     """
     if viewpoint is not None and _behind(points, viewpoint):
         warnings.warn("the viewpoint given has points on every side of it (a default of 0, 0, 0 in a file?): "
                       "not used", PointpartsWarning, stacklevel=4)
         viewpoint = None
-    if viewpoint is None:
-        estimate, hidden = estimate_viewpoint(points)
-        single, source = np.broadcast_to(estimate, points.shape), "carved from an estimated viewpoint"
-    else:
+    hidden = 1.0
+    if viewpoint is not None:
         views = np.unique(viewpoint, axis=0)
         hidden = hidden_from(points, views[0]) if len(views) == 1 else 1.0
         single, source = viewpoint, "carved from the given viewpoint"
+    if viewpoint is None or hidden > _MAX_HIDDEN:
+        grid = occupancy_grid(points, normals, resolution=options.resolution, random_state=rng)
+        if grid.closed:
+            return grid, normals, "winding number"
+    if viewpoint is None:
+        estimate, hidden = estimate_viewpoint(points)
+        single, source = np.broadcast_to(estimate, points.shape), "carved from an estimated viewpoint"
     if hidden <= _MAX_HIDDEN:
         log.info("convexity: a single view (%.1f%% of the points hidden from %s at %s in the unit frame): "
                  "occupancy carved along its rays", 100 * hidden, "the estimated viewpoint"
                  if viewpoint is None else "its viewpoint", np.round(single[0], 2).tolist())
         grid = carved_grid(points, single, resolution=options.resolution, random_state=rng)
         return grid, orient_towards(points, normals, single), source
-    grid = occupancy_grid(points, normals, resolution=options.resolution, random_state=rng)
-    if grid.closed:
-        return grid, normals, "winding number"
     if viewpoint is None:
         msg = (f"the cloud does not enclose a volume (grid ambiguity {grid.ambiguity:.2f}: not closed, or "
                f"normals not oriented) and is not a single view ({hidden:.0%} of the points hidden from "
