@@ -291,8 +291,11 @@ CASES: list[Case] = [
          r"the LAS header's 1000000000000 points of \d+ bytes need at least [\d.]+ TB but the file holds "
          r"[\d.]+ (bytes|KB) of data", kind="bomb"),
     Case("bomb_points.laz", las(count=10**13, compress=True),
-         r"the LAS header's 10000000000000 points of \d+ bytes would take [\d.]+ TB of memory, more than "
-         r"this machine's [\d.]+ [GT]B", kind="bomb"),
+         r"the LAS header's 10000000000000 points of \d+ bytes need at least [\d.]+ TB but the file holds "
+         r"[\d.]+ (KB|MB) of data", kind="bomb"),
+    Case("bomb_1e8.laz", las(count=10**8, compress=True),
+         r"the LAS header's 100000000 points of \d+ bytes need at least [\d.]+ GB but the file holds "
+         r"[\d.]+ (KB|MB) of data", kind="bomb"),
     # PLY
     Case("x_list.ply", (
         b"ply\nformat ascii 1.0\nelement vertex 24\nproperty list uchar float x\nproperty float y\n"
@@ -494,8 +497,10 @@ CASES: list[Case] = [
          E("line 4: face refers to vertex 0, but OBJ vertices are numbered from 1 (or -1 back)")),
     Case("relative_too_far.obj", obj("v 0 0 0\nv 1 0 0\nv 0 1 0\nf -1 -2 -4\n"),
          E("line 4: face refers to vertex -4, but only 3 vertices come before it")),
-    Case("forward.obj", obj("v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 7\n"),
-         E("line 4: face refers to vertex 7, but the file has 3 vertices")),
+    Case("forward.obj", obj("v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 4\n"),
+         E("line 4: face refers to vertex 4, but the file has 3 vertices")),
+    Case("beyond.obj", obj("v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 1000000000000000000000000000000\n"),
+         E("line 4: face refers to vertex 1000000000000000000000000000000, but the file has only 5 lines")),
     Case("face_two.obj", obj("v 0 0 0\nv 1 0 0\nf 1 2\n"), E("line 3: a face needs at least 3 vertices, got 2")),
     Case("face_word.obj", obj("v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 b 3\n"),
          E("line 4: face corner 'b' is not a vertex index")),

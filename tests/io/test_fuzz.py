@@ -20,8 +20,15 @@ from hypothesis import HealthCheck, given, settings  # noqa: E402
 from hypothesis import strategies as st  # noqa: E402
 
 from pointparts.errors import PointpartsError  # noqa: E402
-from pointparts.io import PointCloudData  # noqa: E402
-from pointparts.io import las, mesh, npy, pcd, ply, text  # noqa: E402
+from pointparts.io import (  # noqa: E402
+    PointCloudData,  # noqa: E402
+    las,
+    mesh,
+    npy,
+    pcd,
+    ply,
+    text,
+)
 
 sys.path.insert(0, str(Path(__file__).parents[1] / "corpus"))
 from hostile import obj_cube, stl_ascii, stl_binary  # noqa: E402

@@ -14,7 +14,8 @@ import os
 
 from ..errors import FileFormatError
 
-__all__ = ["DEFLATE_MAX_RATIO", "LZF_MAX_RATIO", "check_budget", "check_declared", "memory_budget"]
+__all__ = ["DEFLATE_MAX_RATIO", "LAZ_MAX_RATIO", "LZF_MAX_RATIO", "check_budget", "check_declared",
+           "memory_budget"]
 
 DEFLATE_MAX_RATIO = 1032
 """Most bytes that one byte of a deflate stream (zip, NPZ) expands to (RFC 1951: 258 bytes per
@@ -23,6 +24,11 @@ two-bit code at best)."""
 LZF_MAX_RATIO = 132
 """Most bytes that one byte of an LZF stream expands to (a 2-byte back reference copies at most
 264 bytes)."""
+
+
+LAZ_MAX_RATIO = 1000
+"""Most bytes of points that one byte of LAZ data is taken to expand to: far beyond what LASzip
+reaches on real scans (5 to 15 times), so only a lying point count is refused."""
 
 
 def memory_budget() -> int:

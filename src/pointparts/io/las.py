@@ -20,7 +20,7 @@ import numpy as np
 
 from ..errors import FileFormatError, MissingDependencyError
 from ._data import PointCloudData, source_name
-from ._guard import check_budget, check_declared
+from ._guard import LAZ_MAX_RATIO, check_declared
 from .ply import _read_bytes
 
 __all__ = ["laspy_available", "read_las", "write_las"]
@@ -88,10 +88,10 @@ def read_las(file: str | os.PathLike | IO[bytes]) -> PointCloudData:
             header = reader.header
         count, size = int(header.point_count), int(header.point_format.size)
         what = f"the LAS header's {count} points of {size} bytes"
-        if not header.are_points_compressed:
-            check_declared(name, what, count * size, max(len(raw) - int(header.offset_to_point_data), 0))
-        else:
-            check_budget(name, what, count * size)
+        present = max(len(raw) - int(header.offset_to_point_data), 0)
+        if header.are_points_compressed:
+            present *= LAZ_MAX_RATIO
+        check_declared(name, what, count * size, present)
         las = laspy.read(io.BytesIO(raw))
     except laspy.errors.LaspyException as exc:
         if "LazBackend" in str(exc) or "lazrs" in str(exc):

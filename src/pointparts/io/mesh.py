@@ -179,7 +179,7 @@ def _obj_index(name: str, no: int, token: bytes, n_before: int, n_lines: int) ->
                    "before it")
             raise FileFormatError(msg)
         return n_before + i
-    if i > n_lines:
+    if i > n_lines:  # no vertex of the file (and it may not fit in int64)
         msg = f"{name}: line {no}: face refers to vertex {i}, but the file has only {n_lines} lines"
         raise FileFormatError(msg)
     return i - 1
