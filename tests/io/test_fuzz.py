@@ -71,7 +71,8 @@ def _npz_mesh() -> bytes:
 READERS = {
     "ply": (ply.read_ply, [_written(ply.write_ply), _written(ply.write_ply, text=True),
                            _written(ply.write_ply, byte_order=">")]),
-    "pcd": (pcd.read_pcd, [_written(pcd.write_pcd, encoding=e) for e in ("ascii", "binary", "binary_compressed")]),
+    "pcd": (pcd.read_pcd, [_written(pcd.write_pcd, encoding=e)
+                           for e in ("ascii", "binary", "binary_compressed")]),
     "text": (text.read_text, [_written(text.write_text)]),
     "npy": (npy.read_npy, [_written(npy.write_npy)]),
     "npz": (npy.read_npz, [_written(npy.write_npz), _npz_mesh()]),
