@@ -309,8 +309,9 @@ def _check_outputs(source: Path, outputs: dict[str, Path | None], *, overwrite: 
 
 
 def _check_can_hold(path: Path, data) -> None:
-    """Write the first points of the result's fields to memory: an output format that cannot hold
-    the input's properties is refused before the work, not after it."""
+    """Write the first points of the result's fields to memory and read them back: an output
+    format that cannot hold the input's properties (their types or names) is refused before
+    the work, not after it."""
     import io as _io
 
     import numpy as np
@@ -328,16 +329,29 @@ def _check_can_hold(path: Path, data) -> None:
                     representative=np.array([0]), weight=np.ones(1), point_node=zeros)
     result = Decomposition(labels=zeros, tree=tree, membership=None, boundary_mask=np.zeros(k, bool),
                            base_indices=np.arange(k), patch=zeros, normals=np.tile([0.0, 0.0, 1.0], (k, 1)))
+    from .io import _READERS
+
     buffer = _io.BytesIO()
     buffer.name = os.fspath(path)
+    written = result_data(head, result)
     try:
-        writer_for(path)(buffer, result_data(head, result))
+        writer_for(path)(buffer, written)
+        back = _io.BytesIO(buffer.getvalue())
+        back.name = buffer.name
+        names = {k.lower() for k in _READERS[path.suffix.lower()](back).attributes}
     except Exception as exc:  # a writer refusing a property name or type
         text = str(exc)
         if text.startswith(f"{path}: "):
             text = text[len(f"{path}: "):]
         msg = f"{path}: cannot hold the input's properties: {text}"
         raise InvalidInputError(msg) from None
+    lost = [k for k in written.attributes if k.lower() not in names]
+    # name the input's own properties (ours, label and level_<d>, are lost only along with them)
+    lost = [k for k in lost if k in head.attributes or k.startswith("input_")] or lost
+    if lost:
+        msg = (f"{path}: cannot hold the input's properties: {', '.join(map(repr, lost))} would not read "
+               f"back from {path.suffix} (rename them, or choose .ply, .npz or .las)")
+        raise InvalidInputError(msg)
 
 
 _MAX_SEED = 2**32 - 1

@@ -232,6 +232,9 @@ def gz(raw: bytes) -> bytes:
 
 
 XYZ = _rows(GRID)
+ATTRS = ("x,y,z,return number,température," + "a" * 44 + "\n").encode() + _rows(
+    [(*r, 1, 2, 3) for r in GRID]).replace(b" ", b",")
+"""A CSV whose column names not every output format can hold."""
 NUM = r"\d+(\.\d+)?"
 """A number in a message (byte counts and sizes vary with the header text)."""
 
@@ -572,6 +575,16 @@ OPTION_CASES: list[Case] = [
          args=["--labels", "{out}/none/l.txt"]),
     option_case("face_labels.xyz", XYZ, "{path}: " + E("--face-labels needs a mesh input (.off, .obj, .stl or a PLY "
                                                 "with faces)"), args=["--face-labels", "{out}/f.txt"]),
+    # write_text writes the header in Latin-1 (np.savetxt's default), so the .xyz would not read back
+    option_case("names.csv", ATTRS, E("{out}/p.xyz: cannot hold the input's properties: not a text point file: "
+                                      "byte offset 50 is not UTF-8 text"), args=["-o", "{out}/p.xyz"]),
+    option_case("space.csv", ATTRS.replace("température".encode(), b"t"),
+                E("{out}/p.xyz: cannot hold the input's properties: 'return number' would not read back from "
+                  ".xyz (rename them, or choose .ply, .npz or .las)"), args=["-o", "{out}/p.xyz"]),
+    option_case("long_name.csv", ATTRS, E("{out}/p.las: cannot hold the input's properties: bytes too long (44, "
+                                          "maximum length 32)"), args=["-o", "{out}/p.las"]),
+    option_case("space_name.csv", ATTRS, E("{out}/p.ply: cannot hold the input's properties: space character(s) "
+                                           "in name 'return number'"), args=["-o", "{out}/p.ply"]),
     option_case("size.ply", ply_ascii(), E("--size: width and height must be from 16 to 8192 pixels, got "
                                     "'100000x100000'"), command="render",
          args=["-o", "{out}/a.png", "--size", "100000x100000"]),
