@@ -232,6 +232,9 @@ def gz(raw: bytes) -> bytes:
 
 
 XYZ = _rows(GRID)
+ATTRS = ("x,y,z,return number,température," + "a" * 44 + "\n").encode() + _rows(
+    [(*r, 1, 2, 3) for r in GRID]).replace(b" ", b",")
+"""A CSV whose column names not every output format can hold."""
 NUM = r"\d+(\.\d+)?"
 """A number in a message (byte counts and sizes vary with the header text)."""
 
@@ -291,8 +294,11 @@ CASES: list[Case] = [
          r"the LAS header's 1000000000000 points of \d+ bytes need at least [\d.]+ TB but the file holds "
          r"[\d.]+ (bytes|KB) of data", kind="bomb"),
     Case("bomb_points.laz", las(count=10**13, compress=True),
-         r"the LAS header's 10000000000000 points of \d+ bytes would take [\d.]+ TB of memory, more than "
-         r"this machine's [\d.]+ [GT]B", kind="bomb"),
+         r"the LAS header's 10000000000000 points of \d+ bytes need at least [\d.]+ TB but the file holds "
+         r"[\d.]+ (KB|MB) of data", kind="bomb"),
+    Case("bomb_1e8.laz", las(count=10**8, compress=True),
+         r"the LAS header's 100000000 points of \d+ bytes need at least [\d.]+ GB but the file holds "
+         r"[\d.]+ (KB|MB) of data", kind="bomb"),
     # PLY
     Case("x_list.ply", (
         b"ply\nformat ascii 1.0\nelement vertex 24\nproperty list uchar float x\nproperty float y\n"
@@ -494,8 +500,10 @@ CASES: list[Case] = [
          E("line 4: face refers to vertex 0, but OBJ vertices are numbered from 1 (or -1 back)")),
     Case("relative_too_far.obj", obj("v 0 0 0\nv 1 0 0\nv 0 1 0\nf -1 -2 -4\n"),
          E("line 4: face refers to vertex -4, but only 3 vertices come before it")),
-    Case("forward.obj", obj("v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 7\n"),
-         E("line 4: face refers to vertex 7, but the file has 3 vertices")),
+    Case("forward.obj", obj("v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 4\n"),
+         E("line 4: face refers to vertex 4, but the file has 3 vertices")),
+    Case("beyond.obj", obj("v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 1000000000000000000000000000000\n"),
+         E("line 4: face refers to vertex 1000000000000000000000000000000, but the file has only 5 lines")),
     Case("face_two.obj", obj("v 0 0 0\nv 1 0 0\nf 1 2\n"), E("line 3: a face needs at least 3 vertices, got 2")),
     Case("face_word.obj", obj("v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 b 3\n"),
          E("line 4: face corner 'b' is not a vertex index")),
@@ -567,6 +575,16 @@ OPTION_CASES: list[Case] = [
          args=["--labels", "{out}/none/l.txt"]),
     option_case("face_labels.xyz", XYZ, "{path}: " + E("--face-labels needs a mesh input (.off, .obj, .stl or a PLY "
                                                 "with faces)"), args=["--face-labels", "{out}/f.txt"]),
+    # write_text writes the header in Latin-1 (np.savetxt's default), so the .xyz would not read back
+    option_case("names.csv", ATTRS, E("{out}/p.xyz: cannot hold the input's properties: not a text point file: "
+                                      "byte offset 50 is not UTF-8 text"), args=["-o", "{out}/p.xyz"]),
+    option_case("space.csv", ATTRS.replace("température".encode(), b"t"),
+                E("{out}/p.xyz: cannot hold the input's properties: 'return number', 't', '" + "a" * 44 + "' would "
+                  "not read back from .xyz (rename them, or choose .ply, .npz or .las)"), args=["-o", "{out}/p.xyz"]),
+    option_case("long_name.csv", ATTRS, E("{out}/p.las: cannot hold the input's properties: bytes too long (44, "
+                                          "maximum length 32)"), args=["-o", "{out}/p.las"]),
+    option_case("space_name.csv", ATTRS, E("{out}/p.ply: cannot hold the input's properties: space character(s) "
+                                           "in name 'return number'"), args=["-o", "{out}/p.ply"]),
     option_case("size.ply", ply_ascii(), E("--size: width and height must be from 16 to 8192 pixels, got "
                                     "'100000x100000'"), command="render",
          args=["-o", "{out}/a.png", "--size", "100000x100000"]),

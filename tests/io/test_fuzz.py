@@ -20,8 +20,15 @@ from hypothesis import HealthCheck, given, settings  # noqa: E402
 from hypothesis import strategies as st  # noqa: E402
 
 from pointparts.errors import PointpartsError  # noqa: E402
-from pointparts.io import PointCloudData  # noqa: E402
-from pointparts.io import las, mesh, npy, pcd, ply, text  # noqa: E402
+from pointparts.io import (  # noqa: E402
+    PointCloudData,  # noqa: E402
+    las,
+    mesh,
+    npy,
+    pcd,
+    ply,
+    text,
+)
 
 sys.path.insert(0, str(Path(__file__).parents[1] / "corpus"))
 from hostile import obj_cube, stl_ascii, stl_binary  # noqa: E402
@@ -64,7 +71,8 @@ def _npz_mesh() -> bytes:
 READERS = {
     "ply": (ply.read_ply, [_written(ply.write_ply), _written(ply.write_ply, text=True),
                            _written(ply.write_ply, byte_order=">")]),
-    "pcd": (pcd.read_pcd, [_written(pcd.write_pcd, encoding=e) for e in ("ascii", "binary", "binary_compressed")]),
+    "pcd": (pcd.read_pcd, [_written(pcd.write_pcd, encoding=e)
+                           for e in ("ascii", "binary", "binary_compressed")]),
     "text": (text.read_text, [_written(text.write_text)]),
     "npy": (npy.read_npy, [_written(npy.write_npy)]),
     "npz": (npy.read_npz, [_written(npy.write_npz), _npz_mesh()]),
