@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import argparse
+import contextlib
 import functools
 import logging
 import math
@@ -597,7 +598,10 @@ def main(argv: Sequence[str] | None = None) -> int:
     if threading.current_thread() is threading.main_thread():
         previous = signal.signal(signal.SIGTERM, _on_sigterm)
     try:
-        with warnings.catch_warnings(), output_transaction():
+        # A batch publishes each file's outputs on its own (and rewrites its manifest as rows
+        # finish); every other command's outputs appear together at its end, or not at all.
+        transaction = contextlib.nullcontext() if args.command == "batch" else output_transaction()
+        with warnings.catch_warnings(), transaction:
             _setup_messages(args.quiet, args.verbose)
             return args.func(args)
     except (PointpartsError, OSError, MemoryError) as exc:
