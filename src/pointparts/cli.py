@@ -17,7 +17,6 @@ from collections.abc import Sequence
 from pathlib import Path
 
 from . import __version__
-from ._decompose import NORMALS_POLICIES
 from .errors import InvalidInputError, PointpartsError
 
 log = logging.getLogger("pointparts")
@@ -28,7 +27,7 @@ def _add_decompose_options(p: argparse.ArgumentParser, *, parts: bool = True) ->
 
     Each method's flags are made from the fields of its options class, so they cannot drift.
     """
-    from ._decompose import METHODS
+    from ._decompose import METHODS, NORMALS_POLICIES
 
     g = p.add_argument_group("method")
     names = ", ".join(f"{name}: {m.summary}" for name, m in METHODS.items())

@@ -577,10 +577,11 @@ OPTION_CASES: list[Case] = [
                                                 "with faces)"), args=["--face-labels", "{out}/f.txt"]),
     # write_text writes the header in Latin-1 (np.savetxt's default), so the .xyz would not read back
     option_case("names.csv", ATTRS, E("{out}/p.xyz: cannot hold the input's properties: not a text point file: "
-                                      "byte offset 50 is not UTF-8 text"), args=["-o", "{out}/p.xyz"]),
+                                      "byte offset 48 is not UTF-8 text"), args=["-o", "{out}/p.xyz"]),
     option_case("space.csv", ATTRS.replace("température".encode(), b"t"),
-                E("{out}/p.xyz: cannot hold the input's properties: 'return number', 't', '" + "a" * 44 + "' would "
-                  "not read back from .xyz (rename them, or choose .ply, .npz or .las)"), args=["-o", "{out}/p.xyz"]),
+                # the name with a space splits in two when the header is read back
+                E("{out}/p.xyz: cannot hold the input's properties: line 2 has 14 columns, expected 15 (as in "
+                  "the header)"), args=["-o", "{out}/p.xyz"]),
     option_case("long_name.csv", ATTRS, E("{out}/p.las: cannot hold the input's properties: bytes too long (44, "
                                           "maximum length 32)"), args=["-o", "{out}/p.las"]),
     option_case("space_name.csv", ATTRS, E("{out}/p.ply: cannot hold the input's properties: space character(s) "

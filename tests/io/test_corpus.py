@@ -110,7 +110,7 @@ def fake_method(monkeypatch):
     """Replace pointparts.decompose by a stand-in that cuts the points in three slabs along x."""
     calls = []
 
-    def decompose(points, normals=None, **kwargs):
+    def decompose(points, normals=None, viewpoint=None, **kwargs):
         calls.append((points, normals, kwargs))
         n = len(points)
         order = np.argsort(points[:, 0], kind="stable")
