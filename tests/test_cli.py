@@ -118,6 +118,7 @@ def test_python_m_runs_the_cli():
     assert done.returncode == 0 and done.stdout.startswith("pointparts ")
 
 
+@pytest.mark.slow
 def test_global_options_after_the_subcommand(cloud_xyz, tmp_path, capsys):
     path, _ = cloud_xyz
     labels = tmp_path / "labels.txt"
@@ -129,6 +130,7 @@ def test_global_options_after_the_subcommand(cloud_xyz, tmp_path, capsys):
     assert main(["-q", "decompose", str(tmp_path / "nope.ply"), "--labels", str(tmp_path / "l.txt")]) == 1
 
 
+@pytest.mark.slow
 def test_no_normals_ignores_the_input_normals(cloud_xyz, tmp_path):
     from pointparts import decompose
 
@@ -163,6 +165,7 @@ def _crossing_sheets(tmp_path):
     return path
 
 
+@pytest.mark.slow
 def test_fallback_is_one_warning_line_that_says_why_and_q_silences_it(tmp_path, capsys):
     path = _crossing_sheets(tmp_path)
     labels = tmp_path / "labels.txt"

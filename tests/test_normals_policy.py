@@ -35,6 +35,7 @@ def test_spoilt_signs_are_reoriented_and_decompose_like_oriented_ones(animal, ho
     assert rand_index_error(truth, result.labels) < rand_index_error(truth, oriented.labels) + 0.02
 
 
+@pytest.mark.slow
 def test_policies_use_and_ignore(animal):
     shape, _ = animal
     spoilt = _spoilt(shape, "random")

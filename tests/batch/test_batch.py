@@ -25,6 +25,9 @@ from pointparts import datasets  # noqa: E402
 from pointparts.batch import MANIFEST_NAME, dask_client, decompose_files  # noqa: E402
 from pointparts.cli import main  # noqa: E402
 
+pytestmark = pytest.mark.slow  # real Dask clusters: CI runs them
+
+
 SHAPES = ("dumbbell", "snowman", "cross", "l_shape")
 N_POINTS = 200
 

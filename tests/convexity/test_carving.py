@@ -77,6 +77,7 @@ def test_viewpoint_estimated_on_the_camera_side(scanned_quadruped):
     assert hidden_from(shape.points, viewpoint) > 0.3  # the whole closed animal is not one view
 
 
+@pytest.mark.slow
 def test_single_view_scan_recovers_its_visible_parts(scanned_quadruped):
     """The body, legs, neck-and-head and tail seen from one side come out as parts, with the
     viewpoint given or estimated, instead of the fuzzy fallback."""
@@ -91,6 +92,7 @@ def test_single_view_scan_recovers_its_visible_parts(scanned_quadruped):
     assert given.params["occupancy"] == "carved from the given viewpoint"
 
 
+@pytest.mark.slow
 def test_single_view_scan_is_stable_across_seeds(scanned_quadruped):
     shape, seen, viewpoint = scanned_quadruped
     p, n = shape.points[seen], shape.normals[seen]
@@ -99,6 +101,7 @@ def test_single_view_scan_is_stable_across_seeds(scanned_quadruped):
         assert rand_index_error(runs[0], other) < 0.05
 
 
+@pytest.mark.slow
 def test_a_scan_of_the_dumbbell_splits_its_seen_halves():
     shape = datasets.dumbbell(12000, random_state=1)
     seen, viewpoint = one_side(shape, [0.0, 1.0, 0.3])

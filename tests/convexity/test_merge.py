@@ -157,6 +157,7 @@ def test_large_cloud_is_decomposed_on_a_subset_and_every_point_labelled():
     assert rand_index_error(shuffled.labels, sub.labels[perm]) < 0.01
 
 
+@pytest.mark.slow
 def test_open_cloud_is_carved_or_raises_and_decompose_falls_back(flat_plane):
     """A flat square is one view (carved from an estimated viewpoint); two crossing sheets are
     neither closed nor one view: the method raises and decompose falls back, saying why."""

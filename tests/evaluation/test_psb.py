@@ -274,6 +274,7 @@ def test_cli_benchmark(tmp_path, capsys):
     assert "--set takes [METHOD.]NAME=VALUE" in capsys.readouterr().err
 
 
+@pytest.mark.slow
 @pytest.mark.psb
 def test_psb_smoke():
     if not (PSB / "off").is_dir():

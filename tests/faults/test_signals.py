@@ -85,6 +85,7 @@ def test_kill_at_every_stage(cloud, tmp_path, stage, name):
     assert os.listdir(tmp_path) == []
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("name", [pytest.param("SIGTERM", marks=pytest.mark.slow), "SIGKILL"])
 def test_kill_during_shortest_paths_leaves_no_worker(cloud, tmp_path, name):
     """The stage with worker processes: SIGTERM ends the run with 143; SIGKILL of the parent

@@ -47,6 +47,7 @@ def test_array_likes(shape):
         from_object(np.zeros((20, 4)))
 
 
+@pytest.mark.slow
 def test_open3d_legacy_and_tensor(shape, reference):
     o3d = pytest.importorskip("open3d", reason="open3d does not install here")
     pc = o3d.geometry.PointCloud(o3d.utility.Vector3dVector(shape.points))
@@ -83,6 +84,7 @@ def test_trimesh_mesh_is_sampled_like_a_mesh_file(tmp_path):
     assert d.colors[0].tolist() == [10, 20, 30] and d.normals is None
 
 
+@pytest.mark.slow
 def test_pyvista_polydata(shape, reference):
     pv = pytest.importorskip("pyvista", reason="pyvista does not install here")
     cloud = pv.PolyData(shape.points)

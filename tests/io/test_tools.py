@@ -17,6 +17,8 @@ import pytest
 from pointparts import datasets, decompose
 from pointparts.io import PointCloudData, load_result, read_points, result_data, write_result_points
 
+pytestmark = pytest.mark.slow  # real third-party programs (CloudCompare, Open3D, ...): CI runs them
+
 
 @pytest.fixture(scope="module")
 def case():

@@ -224,6 +224,7 @@ def test_probe_reports_javascript_errors(tmp_path):
     assert any("Uncaught" in e and "undefinedFunction" in e for e in report["errors"])
 
 
+@pytest.mark.slow
 def test_viewer_in_headless_chromium(table, tmp_path):
     points, tree = table
     page = write_html(tmp_path / "viewer.html", points, tree)
