@@ -254,17 +254,17 @@ def _apply_normals_policy(points: np.ndarray, normals: np.ndarray,
     None stands for normals to estimate; what was done is "use", "orient" or "estimated".
     """
     if policy == "ignore":
-        log.info("normals: given normals ignored (normals_policy='ignore'); estimating them")
+        log.debug("normals: given normals ignored (normals_policy='ignore'); estimating them")
         return None, "estimated"
     if policy == "orient":
-        log.info("normals: given normals re-oriented by a spanning tree (normals_policy='orient')")
+        log.debug("normals: given normals re-oriented by a spanning tree (normals_policy='orient')")
         return _reoriented(points, normals), "orient"
     flips = _sign_flips(points, normals)
     if flips > _MAX_SIGN_FLIPS:
-        log.info("normals: %.1f%% of the neighbours on one tangent plane disagree in sign (arbitrary, or "
+        log.debug("normals: %.1f%% of the neighbours on one tangent plane disagree in sign (arbitrary, or "
                  "facing a sensor): re-oriented by a spanning tree", 100 * flips)
         return _reoriented(points, normals), "orient"
-    log.info("normals: the given normals are consistently oriented (%.2f%% of tangent neighbours disagree): "
+    log.debug("normals: the given normals are consistently oriented (%.2f%% of tangent neighbours disagree): "
              "used as given", 100 * flips)
     return normals, "use"
 

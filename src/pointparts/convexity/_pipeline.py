@@ -239,7 +239,7 @@ def _occupancy(points: np.ndarray, normals: np.ndarray, viewpoint: np.ndarray | 
         estimate, hidden = estimate_viewpoint(points)
         single, source = np.broadcast_to(estimate, points.shape), "carved from an estimated viewpoint"
     if hidden <= _MAX_HIDDEN:
-        log.info("convexity: a single view (%.1f%% of the points hidden from %s at %s in the unit frame): "
+        log.debug("convexity: a single view (%.1f%% of the points hidden from %s at %s in the unit frame): "
                  "occupancy carved along its rays", 100 * hidden, "the estimated viewpoint"
                  if viewpoint is None else "its viewpoint", np.round(single[0], 2).tolist())
         grid = carved_grid(points, single, resolution=options.resolution, random_state=rng)
@@ -249,7 +249,7 @@ def _occupancy(points: np.ndarray, normals: np.ndarray, viewpoint: np.ndarray | 
                f"normals not oriented) and is not a single view ({hidden:.0%} of the points hidden from "
                f"the best viewpoint found), so convexity is undefined without its viewpoints")
         raise NotClosedError(msg)
-    log.info("convexity: the cloud encloses no volume; occupancy carved from its %d viewpoints",
+    log.debug("convexity: the cloud encloses no volume; occupancy carved from its %d viewpoints",
              len(np.unique(viewpoint, axis=0)))
     grid = carved_grid(points, viewpoint, resolution=options.resolution, random_state=rng)
     return grid, orient_towards(points, normals, viewpoint), "carved from the given viewpoints"
