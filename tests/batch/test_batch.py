@@ -173,8 +173,10 @@ def test_ctrl_c_leaves_no_partial_output_and_resume_finishes(folder, tmp_path):
     out = tmp_path / "out"
     command = [sys.executable, "-m", "pointparts", "batch", str(folder), "-o", str(out), "--workers", "2",
                "--labels", "-q"]
+    # Ctrl-C reaches the child even when the tests run as a background job (which ignores SIGINT).
     proc = subprocess.Popen(command, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
-                            start_new_session=True)
+                            start_new_session=True,
+                            preexec_fn=lambda: signal.signal(signal.SIGINT, signal.SIG_DFL))
     deadline = time.monotonic() + 300
     while time.monotonic() < deadline and proc.poll() is None:
         if (out / MANIFEST_NAME).exists() and len(_manifest(out)) >= 5:

@@ -48,6 +48,11 @@ def cloud(tmp_path_factory) -> Path:
     return path
 
 
+def _interruptible() -> None:
+    """Ctrl-C reaches the child even when the tests run as a background job (which ignores SIGINT)."""
+    signal.signal(signal.SIGINT, signal.SIG_DFL)
+
+
 def _kill_during(cloud: Path, out: Path, after: str, sig: int, *,
                  workers: bool = False) -> tuple[int, str, list[int]]:
     """Run a fuzzy decomposition, send ``sig`` to it once the line ``after`` is printed (and,
@@ -55,7 +60,8 @@ def _kill_during(cloud: Path, out: Path, after: str, sig: int, *,
     env = dict(os.environ, PYTHONPATH=os.pathsep.join(sys.path))
     run = subprocess.Popen([sys.executable, "-m", "pointparts", "-v", "decompose", str(cloud), "--method",
                             "fuzzy", "-o", str(out / "parts.ply"), "--labels", str(out / "labels.txt")],
-                           stderr=subprocess.PIPE, text=True, env=env, start_new_session=True)
+                           stderr=subprocess.PIPE, text=True, env=env, start_new_session=True,
+                           preexec_fn=_interruptible)
     for line in run.stderr:
         if after in line:
             break
