@@ -262,10 +262,10 @@ def _apply_normals_policy(points: np.ndarray, normals: np.ndarray,
     flips = _sign_flips(points, normals)
     if flips > _MAX_SIGN_FLIPS:
         log.debug("normals: %.1f%% of the neighbours on one tangent plane disagree in sign (arbitrary, or "
-                 "facing a sensor): re-oriented by a spanning tree", 100 * flips)
+                  "facing a sensor): re-oriented by a spanning tree", 100 * flips)
         return _reoriented(points, normals), "orient"
     log.debug("normals: the given normals are consistently oriented (%.2f%% of tangent neighbours disagree): "
-             "used as given", 100 * flips)
+              "used as given", 100 * flips)
     return normals, "use"
 
 

@@ -240,8 +240,8 @@ def _occupancy(points: np.ndarray, normals: np.ndarray, viewpoint: np.ndarray | 
         single, source = np.broadcast_to(estimate, points.shape), "carved from an estimated viewpoint"
     if hidden <= _MAX_HIDDEN:
         log.debug("convexity: a single view (%.1f%% of the points hidden from %s at %s in the unit frame): "
-                 "occupancy carved along its rays", 100 * hidden, "the estimated viewpoint"
-                 if viewpoint is None else "its viewpoint", np.round(single[0], 2).tolist())
+                  "occupancy carved along its rays", 100 * hidden, "the estimated viewpoint"
+                  if viewpoint is None else "its viewpoint", np.round(single[0], 2).tolist())
         grid = carved_grid(points, single, resolution=options.resolution, random_state=rng)
         return grid, orient_towards(points, normals, single), source
     if viewpoint is None:
@@ -250,7 +250,7 @@ def _occupancy(points: np.ndarray, normals: np.ndarray, viewpoint: np.ndarray | 
                f"the best viewpoint found), so convexity is undefined without its viewpoints")
         raise NotClosedError(msg)
     log.debug("convexity: the cloud encloses no volume; occupancy carved from its %d viewpoints",
-             len(np.unique(viewpoint, axis=0)))
+              len(np.unique(viewpoint, axis=0)))
     grid = carved_grid(points, viewpoint, resolution=options.resolution, random_state=rng)
     return grid, orient_towards(points, normals, viewpoint), "carved from the given viewpoints"
 
