@@ -21,6 +21,7 @@ from scipy.spatial import cKDTree
 
 from . import convexity as _convexity  # noqa: F401  (registers the method)
 from . import fuzzy as _fuzzy  # noqa: F401  (registers the method)
+from ._degenerate import distinct_points, flat_rank, single_part
 from ._options import METHODS, MethodOptions, resolve_method
 from ._validation import (
     MIN_POINTS,
@@ -29,7 +30,7 @@ from ._validation import (
     check_normals,
     check_option,
     check_points,
-    check_random_state,
+    check_run,
     unit_frame,
 )
 from .convexity.carving import per_point_viewpoints
@@ -200,21 +201,35 @@ def decompose(
     fallback_options = None if fallback is None else resolve_method(fallback, name="fallback")
     if deprecated:
         options, fallback_options = _apply_deprecated(deprecated, options, fallback_options)
-    n_parts = check_int(n_parts, name="n_parts", minimum=1, allow_none=True)
-    max_depth = check_int(max_depth, name="max_depth", minimum=1, allow_none=True)
-    boundary = check_option(boundary, ("mincut", "argmax"), name="boundary")
+    n_parts, max_depth, boundary, rng = check_run(n_parts, max_depth, boundary, random_state)
     if not isinstance(smooth_normals, (bool, np.bool_)):
         msg = f"smooth_normals must be true or false, got {smooth_normals!r}"
         raise InvalidInputError(msg)
-    rng = check_random_state(random_state)
     if check_int(n_jobs, name="n_jobs", allow_none=True) == 0:
         msg = "n_jobs must be a positive number of processes, -1 (all cores) or None, got 0"
         raise InvalidInputError(msg)
     normals_policy = check_option(normals_policy, NORMALS_POLICIES, name="normals_policy")
-    local, centre, scale = unit_frame(points)
     views = per_point_viewpoints(viewpoint, len(points))
+    all_local, centre, scale = unit_frame(points)
+    local, distinct, copy = all_local, distinct_points(points), None
+    if distinct is not None:
+        first, copy = distinct
+        log.debug("%d of the %d points repeat another: the method runs on the %d distinct positions",
+                  len(points) - len(first), len(points), len(first))
+        local, normals, colors = all_local[first], _rows(normals, first), _rows(colors, first)
+        views = _rows(views, first)
     common = dict(n_parts=n_parts, max_depth=max_depth, boundary=boundary, rng=rng, n_jobs=n_jobs,
                   colors=colors, viewpoint=None if views is None else (views - centre) / scale)
+    if flat_rank(local) <= 1:
+        warnings.warn("the points lie on one line (or at one place): one part", PointpartsWarning,
+                      stacklevel=2)
+        used = np.zeros((len(points), 3)) if normals is None else _rows(normals, copy)
+        params = {"n_parts": n_parts, "max_depth": max_depth, "boundary": boundary, "method": None,
+                  "fell_back_from": None, "collinear": True}
+        return single_part(used, params)
+    if len(local) < MIN_POINTS:
+        msg = f"points must hold at least {MIN_POINTS} distinct positions, got {len(local)}"
+        raise InvalidInputError(msg)
 
     with _stages(progress) as stage:
         if normals is not None and normals_policy != "use":
@@ -238,13 +253,20 @@ def decompose(
                           PointpartsWarning, stacklevel=2)
             ran, fell_back_from = fallback_options, options.method
             result = METHODS[ran.method].run(local, normals, ran, stage=stage, **common)
+    if distinct is not None:
+        result = result.carried_to(all_local, result.normals[copy], first, nearest=copy)
     params = {**result.params, "n_parts": n_parts, "max_depth": max_depth, "boundary": boundary,
               "smooth_normals": bool(smooth_normals), "normals_given": normals_given,
               "normals_policy": normals_policy, "normals_used": normals_used,
-              "viewpoint_given": views is not None,
+              "viewpoint_given": views is not None, "distinct_points": len(local), "collinear": False,
               "random_state": random_state if isinstance(random_state, (int, type(None))) else "Generator",
               "method": ran.method, "fell_back_from": fell_back_from}
     return replace(result, params=params, options=ran)
+
+
+def _rows(values: np.ndarray | None, rows: np.ndarray | None) -> np.ndarray | None:
+    """``values[rows]``, or ``values`` when either is None."""
+    return values if values is None or rows is None else values[rows]
 
 
 def _apply_normals_policy(points: np.ndarray, normals: np.ndarray,

@@ -258,6 +258,6 @@ def resolve_method(method: str | MethodOptions, *, name: str = "method") -> Meth
         return method
     if isinstance(method, str) and method in METHODS:
         return METHODS[method].options()
-    choices = ", ".join(repr(m) for m in METHODS)
+    choices = ", ".join(repr(m) for m in sorted(METHODS))
     msg = f"{name} must be one of {choices} or an options object such as ConvexityOptions(), got {method!r}"
     raise InvalidInputError(msg)

@@ -146,17 +146,53 @@ def check_random_state(seed: Any) -> np.random.Generator:
     raise InvalidInputError(msg)
 
 
+BOUNDARIES = ("mincut", "argmax")
+"""How every method decides the points of a fuzzy band (``boundary=``)."""
+
+
+def check_run(n_parts: Any, max_depth: Any, boundary: Any,
+              random_state: Any) -> tuple[int | None, int | None, str, np.random.Generator]:
+    """The options every method reads, checked: n_parts and max_depth (≥ 1 or None), boundary, the seed.
+
+    ``max_depth=1`` keeps the first split; there is no depth 0 (the root alone is one part:
+    ``n_parts=1``).
+    """
+    return (check_int(n_parts, name="n_parts", minimum=1, allow_none=True),
+            check_int(max_depth, name="max_depth", minimum=1, allow_none=True),
+            check_option(boundary, BOUNDARIES, name="boundary"), check_random_state(random_state))
+
+
 def unit_frame(points: np.ndarray) -> tuple[np.ndarray, np.ndarray, float]:
     """``points`` (n, 3) moved to their centroid and scaled to unit radius; also the centre and scale.
 
-    Results of the methods do not depend on position or scale: both work in this frame.
+    Results of the methods do not depend on position or scale: both work in this frame. Any
+    finite scale survives: the points are first multiplied by a power of two that brings them
+    near 1 (which changes no digit), so neither the centroid nor the radius overflows (1e200)
+    or underflows (1e-300), and the frame is the same, bit for bit, as without that step.
+
+    Raises
+    ------
+    InvalidInputError
+        If the points span more than the largest float (their radius overflows).
 
     Examples
     --------
     >>> local, centre, scale = unit_frame(np.array([[0.0, 0, 0], [4, 0, 0]]))
     >>> local.tolist(), centre.tolist(), scale
     ([[-1.0, 0.0, 0.0], [1.0, 0.0, 0.0]], [2.0, 0.0, 0.0], 2.0)
+    >>> unit_frame(np.array([[0.0, 0, 0], [4e-300, 0, 0]]))[0].tolist()
+    [[-1.0, 0.0, 0.0], [1.0, 0.0, 0.0]]
     """
-    centre = points.mean(axis=0)
-    scale = float(np.linalg.norm(points - centre, axis=1).max()) or 1.0
-    return (points - centre) / scale, centre, scale
+    exponent = int(np.frexp(np.abs(points).max())[1]) if points.size else 0
+    near_one = np.ldexp(points, -exponent)
+    centre = near_one.mean(axis=0)
+    local = near_one - centre
+    radius = float(np.linalg.norm(local, axis=1).max()) if points.size else 0.0
+    if radius == 0.0:  # every point at one place: the frame only moves them
+        return local, np.ldexp(centre, exponent), 1.0
+    with np.errstate(over="ignore"):
+        scale = float(np.ldexp(radius, exponent))
+    if not np.isfinite(scale):
+        msg = "points span more than the largest float: their radius overflows"
+        raise InvalidInputError(msg)
+    return local / radius, np.ldexp(centre, exponent), scale

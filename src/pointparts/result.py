@@ -285,7 +285,8 @@ class Decomposition:
     normals : (n, 3) float64
         The normals used (given or estimated, outward).
     params : dict
-        The options of the run, flat; ``params["method"]`` names the method that ran.
+        The options of the run, flat; ``params["method"]`` names the method that ran (None when
+        none did: points on one line are one part).
     options : MethodOptions or None
         The options object of the method that ran (``ConvexityOptions``, ``FuzzyOptions``).
     """
@@ -318,11 +319,17 @@ class Decomposition:
         """Labels of every level, (max_depth + 1, n) int64; row d is level d."""
         return np.stack([self.labels_at_depth(d) for d in range(self.max_depth + 1)])
 
-    def carried_to(self, points: np.ndarray, normals: np.ndarray, keep: np.ndarray) -> Decomposition:
-        """This decomposition of ``points[keep]`` carried to every point (n, 3) by its nearest kept point."""
-        from scipy.spatial import cKDTree
+    def carried_to(self, points: np.ndarray, normals: np.ndarray, keep: np.ndarray,
+                   nearest: np.ndarray | None = None) -> Decomposition:
+        """This decomposition of ``points[keep]`` carried to every point (n, 3) by its nearest kept point.
 
-        nearest = cKDTree(points[keep]).query(points, workers=-1)[1]
+        ``nearest`` (n,) int64, the position in ``keep`` of every point's nearest kept point,
+        when it is known already (copies of a kept point).
+        """
+        if nearest is None:
+            from scipy.spatial import cKDTree
+
+            nearest = cKDTree(points[keep]).query(points, workers=-1)[1]
         tree = self.tree
         point_node = tree.point_node[nearest]
         full = PartTree(parent=tree.parent, depth=tree.depth, size=subtree_sizes(tree.parent, point_node),

@@ -51,8 +51,9 @@ def test_merge_stops_at_weak_convexity():
 
 
 def test_merge_stops_between_thin_and_thick_pieces():
-    """Everything sees everything and nothing is creased, but pieces {0,1} are three times thicker."""
+    """Weakly convex (one pair blind of 64) and nothing creased, but pieces {0,1} are three times thicker."""
     vis = np.ones((8, 8), bool)
+    vis[3, 4] = vis[4, 3] = False
     radius = np.repeat([3.0, 3.0, 1.0, 1.0], 2)
     pieces = np.repeat([0, 1, 2, 3], 2)
     tree = merge_pieces(pieces, vis, _chain(8), csr_array((8, 8)), MergeRule(thickness_ratio=2.0),
@@ -62,6 +63,10 @@ def test_merge_stops_between_thin_and_thick_pieces():
     assert merge_pieces(pieces, vis, _chain(8), csr_array((8, 8)), MergeRule(thickness_ratio=3.5),
                         radius=radius).n_auto == 1
     assert merge_pieces(pieces, vis, _chain(8), csr_array((8, 8))).n_auto == 1
+    # A union in which every pair sees each other is one convex solid: no thickness splits it
+    # (a cone's tip, a cube's corners).
+    assert merge_pieces(pieces, np.ones((8, 8), bool), _chain(8), csr_array((8, 8)),
+                        MergeRule(thickness_ratio=2.0), radius=radius).n_auto == 1
     # Crease-free merges (the two sides of one wall) need closer thickness than convex ones.
     blind = np.kron(np.eye(2, dtype=bool), np.ones((4, 4), bool))
     two = np.repeat([0, 1], 4)

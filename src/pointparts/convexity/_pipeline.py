@@ -6,7 +6,7 @@ import logging
 import warnings
 from collections.abc import Callable
 from contextlib import nullcontext
-from dataclasses import asdict, dataclass
+from dataclasses import asdict, dataclass, replace
 from typing import Any
 
 import numpy as np
@@ -14,14 +14,13 @@ from scipy.sparse import csr_array
 from scipy.sparse.csgraph import dijkstra
 from scipy.spatial import cKDTree
 
+from .._degenerate import flat_rank
 from .._options import Interval, MethodOptions, OneOf, option
 from .._validation import (
     MIN_POINTS,
-    check_int,
     check_normals,
-    check_option,
     check_points,
-    check_random_state,
+    check_run,
     unit_frame,
 )
 from ..errors import NotClosedError, PointpartsWarning
@@ -31,12 +30,22 @@ from ..graph.geodesic import geodesic_distances
 from ..graph.neighborhood import _knn_graph, symmetrize
 from ..result import Decomposition, PartTree, relabel_sequential, subtree_sizes
 from ..sampling import random_subset
-from .carving import carved_grid, estimate_viewpoint, hidden_from, orient_towards, per_point_viewpoints
+from .carving import (
+    carved_grid,
+    estimate_viewpoint,
+    hidden_from,
+    orient_towards,
+    per_point_viewpoints,
+    plate_grid,
+)
 from .inside import OccupancyGrid, _occupancy_grid
 from .merge import MergeRule, MergeTree, limit_depth, members, merge_pieces, over_segment, tree_from_merges
 from .visibility import _farthest_point_samples, _visibility_matrix
 
 __all__ = ["ConvexityOptions", "convexity_decomposition"]
+
+_PLATE = "a plate (points on a plane)"
+"""The occupancy of points on one plane (``params["occupancy"]``)."""
 
 log = logging.getLogger(__name__)
 
@@ -168,10 +177,7 @@ def convexity_decomposition(
     points = check_points(points, min_points=MIN_POINTS)
     normals = check_normals(normals, len(points))
     options = (options or ConvexityOptions()).replace(**changes)
-    n_parts = check_int(n_parts, name="n_parts", minimum=1, allow_none=True)
-    max_depth = check_int(max_depth, name="max_depth", minimum=0, allow_none=True)
-    boundary = check_option(boundary, ("mincut", "argmax"), name="boundary")
-    rng = check_random_state(random_state)
+    n_parts, max_depth, boundary, rng = check_run(n_parts, max_depth, boundary, random_state)
     local, centre, scale = unit_frame(points)
     views = per_point_viewpoints(viewpoint, len(points))
     return run(local, normals, options, n_parts=n_parts, max_depth=max_depth, boundary=boundary, rng=rng,
@@ -200,7 +206,7 @@ def run(points: np.ndarray, normals: np.ndarray, options: ConvexityOptions, *, n
     with stage("lines of sight"):
         samples = _Samples.build(points, normals, grid, options)
     with stage("pieces and merges"):
-        pieces, merge, k = _pieces_and_merges(samples, grid, options, n_parts, rng)
+        pieces, merge, k = _pieces_and_merges(samples, grid, options, n_parts, rng, plate=occupancy == _PLATE)
         tree_nodes = _part_tree(merge, int(pieces.max()) + 1, k, max_depth)
     with stage("labels of every point"):
         result = _label_points(points, normals, samples, pieces, merge, tree_nodes, boundary, options)
@@ -216,12 +222,19 @@ def _occupancy(points: np.ndarray, normals: np.ndarray, viewpoint: np.ndarray | 
                options: ConvexityOptions, rng: np.random.Generator) -> tuple[OccupancyGrid, np.ndarray, str]:
     """The occupancy grid, the normals to use with it, and how it was made.
 
+    Points on a plane are a plate (:func:`.carving.plate_grid`), their normals turned to one side.
     A single view from a given viewpoint (almost no point hidden from it) is carved along its
     rays, with its normals facing the sensor. Anything else gets the winding-number grid first
     (a thin closed object can hide few points from one side: psb 142 and 143 hide 9 and 5 %);
     when it finds no closed surface, the cloud is carved from its given viewpoints, or from an
     estimated one when it is a single view.
     """
+    if flat_rank(points) == 2:
+        log.debug("convexity: the points lie on a plane: a plate of no thickness")
+        grid = plate_grid(points, resolution=options.resolution)
+        centred = points - points.mean(axis=0)
+        side = np.linalg.eigh(centred.T @ centred)[1][:, 0]  # the plane's normal
+        return grid, normals * np.where(normals @ side < 0, -1.0, 1.0)[:, None], _PLATE
     if viewpoint is not None and _behind(points, viewpoint):
         warnings.warn("the viewpoint given has points on every side of it (a default of 0, 0, 0 in a file?): "
                       "not used", PointpartsWarning, stacklevel=4)
@@ -287,16 +300,19 @@ class _Samples:
 
 
 def _pieces_and_merges(samples: _Samples, grid: OccupancyGrid, options: ConvexityOptions, n_parts: int | None,
-                       rng: np.random.Generator) -> tuple[np.ndarray, MergeTree, int]:
-    """Over-segment the samples and merge the pieces; return pieces, merge tree and the part count."""
+                       rng: np.random.Generator, plate: bool = False) -> tuple[np.ndarray, MergeTree, int]:
+    """Over-segment the samples and merge the pieces; return pieces, merge tree and the part count.
+
+    A plate has one side: no crease-free merge (which joins the two sides of a wall) applies.
+    """
     s = len(samples.index)
     n_pieces = min(max(options.n_pieces, (n_parts or 0) + 4), s)
     pieces = over_segment(samples.visibility, samples.distances, samples.graph, n_pieces=n_pieces,
                           sigma=options.sigma, random_state=rng)
     p = int(pieces.max()) + 1
     radius = None if options.thickness_ratio is None else grid.inner_radius(samples.points, samples.normals)
-    merge = merge_pieces(pieces, samples.visibility, samples.graph, samples.crease, options.merge_rule,
-                         radius=radius)
+    rule = replace(options.merge_rule, crease_free=0.0) if plate else options.merge_rule
+    merge = merge_pieces(pieces, samples.visibility, samples.graph, samples.crease, rule, radius=radius)
     k = merge.n_auto if n_parts is None else n_parts
     if k > p:
         warnings.warn(f"n_parts={k} cannot be reached: the over-segmentation has {p} pieces",
@@ -309,7 +325,7 @@ def _part_tree(merge: MergeTree, p: int, k: int,
                max_depth: int | None) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """Parent, depth and merge-tree cluster of every node of the part tree with ``k`` leaves."""
     parent, depth, cluster = tree_from_merges(merge, p, k)
-    if max_depth is not None and max_depth > 0 and depth.max() > max_depth:
+    if max_depth is not None and depth.max() > max_depth:
         parent, depth, cluster = limit_depth(parent, depth, cluster, max_depth)
     return parent, depth, cluster
 

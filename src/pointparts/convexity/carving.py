@@ -33,7 +33,7 @@ from ..sampling import random_subset
 from .inside import OccupancyGrid, point_areas
 
 __all__ = ["assign_viewpoints", "carved_grid", "estimate_viewpoint", "hidden_from", "orient_towards",
-           "per_point_viewpoints"]
+           "per_point_viewpoints", "plate_grid"]
 
 _PAD = 2
 """Free cells around the bounding box beyond the shell (as in :mod:`.inside`)."""
@@ -285,6 +285,60 @@ def _free_in_view(points: np.ndarray, viewpoint: np.ndarray, centres: np.ndarray
     return free
 
 
+def _shell_grid(points: np.ndarray, resolution: int, spacing_factor: float, shell_width: int,
+                hole_factor: float) -> tuple[np.ndarray, float, np.ndarray, np.ndarray]:
+    """Grid origin (3,) and cell, shell (nx, ny, nz) bool, and the (n, 2) nearest-neighbour distances."""
+    nn, _ = cKDTree(points).query(points, k=2)
+    spacing = float(nn[:, 1].mean())
+    lo, hi = points.min(axis=0), points.max(axis=0)
+    cell = max(float((hi - lo).max()) / resolution, spacing_factor * spacing, 1e-12)
+    mean_area = float(point_areas(points).mean())
+    reach = max(float(shell_width), hole_factor * np.sqrt(mean_area) / cell)
+    pad = _PAD + int(np.ceil(reach))
+    origin = lo - pad * cell
+    shape = tuple(np.ceil((hi - lo) / cell).astype(int) + 2 * pad + 1)
+    idx = np.clip(np.rint((points - origin) / cell).astype(np.int64), 0, np.array(shape) - 1)
+    shell = np.zeros(shape, dtype=bool)
+    shell[idx[:, 0], idx[:, 1], idx[:, 2]] = True
+    if reach > 0:
+        shell = ndimage.distance_transform_edt(~shell) <= reach + 1e-9
+    return origin, cell, shell, nn
+
+
+def plate_grid(points: np.ndarray, *, resolution: int = 128, spacing_factor: float = 1.0,
+               shell_width: int = 1, hole_factor: float = 2.0) -> OccupancyGrid:
+    """Occupancy grid of points on a plane, as a plate of no thickness: its shell alone is occupied.
+
+    A flat cloud encloses no volume and hides nothing from any side, so lines of sight stay
+    in the plate: weak convexity in the plane (an L is two parts, a disc one).
+
+    Parameters
+    ----------
+    points : (n, 3) float64
+        On one plane.
+    resolution, spacing_factor, shell_width, hole_factor
+        As in :func:`pointparts.convexity.inside.occupancy_grid`.
+
+    Returns
+    -------
+    OccupancyGrid
+        ``occupied`` equals ``shell``; ``closed`` is True and ``ambiguity`` 0.
+
+    Examples
+    --------
+    >>> g = np.stack(np.meshgrid(np.linspace(0, 2, 41), np.linspace(0, 2, 41)), -1).reshape(-1, 2)
+    >>> ell = g[(g[:, 0] < 1) | (g[:, 1] < 1)]
+    >>> grid = plate_grid(np.column_stack([ell, np.zeros(len(ell))]), resolution=32)
+    >>> grid.contains(np.array([[0.5, 1.5, 0], [1.5, 1.5, 0], [0.5, 0.5, 0.5]])).tolist()
+    [True, False, False]
+    """
+    points = check_points(points, min_points=4)
+    resolution = check_int(resolution, name="resolution", minimum=4)
+    origin, cell, shell, _ = _shell_grid(points, resolution, spacing_factor, shell_width, hole_factor)
+    return OccupancyGrid(origin=origin, cell=cell, occupied=shell.copy(), shell=shell, closed=True,
+                         ambiguity=0.0)
+
+
 def carved_grid(points: np.ndarray, viewpoints: np.ndarray, *, resolution: int = 128,
                 spacing_factor: float = 1.0, shell_width: int = 1, hole_factor: float = 2.0,
                 random_state: int | np.random.Generator | None = 0) -> OccupancyGrid:
@@ -326,21 +380,8 @@ def carved_grid(points: np.ndarray, viewpoints: np.ndarray, *, resolution: int =
     viewpoints = per_point_viewpoints(viewpoints, len(points))
     views = _distinct_views(viewpoints, rng)
 
-    nn, _ = cKDTree(points).query(points, k=2)
-    spacing = float(nn[:, 1].mean())
-    lo, hi = points.min(axis=0), points.max(axis=0)
-    cell = max(float((hi - lo).max()) / resolution, spacing_factor * spacing, 1e-12)
-    mean_area = float(point_areas(points).mean())
-    reach = max(float(shell_width), hole_factor * np.sqrt(mean_area) / cell)
-    pad = _PAD + int(np.ceil(reach))
-    origin = lo - pad * cell
-    shape = tuple(np.ceil((hi - lo) / cell).astype(int) + 2 * pad + 1)
-    idx = np.clip(np.rint((points - origin) / cell).astype(np.int64), 0, np.array(shape) - 1)
-    shell = np.zeros(shape, dtype=bool)
-    shell[idx[:, 0], idx[:, 1], idx[:, 2]] = True
-    if reach > 0:
-        shell = ndimage.distance_transform_edt(~shell) <= reach + 1e-9
-
+    origin, cell, shell, nn = _shell_grid(points, resolution, spacing_factor, shell_width, hole_factor)
+    shape = shell.shape
     flat = np.flatnonzero(~shell)
     centres = origin + np.column_stack(np.unravel_index(flat, shape)) * cell
     free_cells = np.zeros(len(flat), dtype=bool)

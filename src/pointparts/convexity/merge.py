@@ -31,6 +31,10 @@ __all__ = ["MergeRule", "MergeTree", "merge_pieces", "over_segment"]
 
 log = logging.getLogger(__name__)
 
+SOLID = 0.99
+"""A union in which this fraction of the sample pairs see each other is one convex solid (up to the
+grid's resolution): no thickness ratio keeps it apart."""
+
 
 def over_segment(visibility: np.ndarray, distances: np.ndarray, graph: csr_array, *, n_pieces: int = 24,
                  sigma: float = 0.5, random_state: int | np.random.Generator | None = 0) -> np.ndarray:
@@ -155,7 +159,9 @@ class MergeRule:
         b (which a small part cannot pass by being small).
     thickness_ratio : float or None, default=None
         Largest ratio (≥ 1) of the clusters' geometric-mean radii a merge may join; None
-        ignores thickness (the method itself uses 2, with a radius per sample).
+        ignores thickness (the method itself uses 2, with a radius per sample). A union in
+        which (nearly, :data:`SOLID`) every sample sees every other is convex and merges
+        whatever its thickness: a cone's tip or a cube's corner is not a part.
     crease_free_thickness_ratio : float or None, default=None
         The same ratio for the merges allowed by ``crease_free`` alone; None: ``thickness_ratio``.
     """
@@ -216,10 +222,8 @@ class _MergeState:
         diag = np.diag(sub_vis)
         size = self.size[ids]
         pair_size = size[:, None] + size[None, :]
-        if rule.measure == "union":
-            union = (diag[:, None] + diag[None, :] + 2.0 * sub_vis) / pair_size**2
-        else:
-            union = sub_vis / np.maximum(np.outer(size, size), 1.0)
+        every_pair = (diag[:, None] + diag[None, :] + 2.0 * sub_vis) / pair_size**2
+        union = every_pair if rule.measure == "union" else sub_vis / np.maximum(np.outer(size, size), 1.0)
         n_edges = self.edges[np.ix_(ids, ids)]
         n_edges = n_edges + n_edges.T
         adjacent = n_edges > 0
@@ -233,8 +237,9 @@ class _MergeState:
             mean_log = self.log_radius[ids] / size
             ratio = np.abs(mean_log[:, None] - mean_log[None, :])
             free_ratio = rule.crease_free_thickness_ratio or rule.thickness_ratio
-            convex &= ratio <= np.log(rule.thickness_ratio)
-            uncreased &= ratio <= np.log(free_ratio)
+            solid = every_pair >= SOLID
+            convex &= solid | (ratio <= np.log(rule.thickness_ratio))
+            uncreased &= solid | (ratio <= np.log(free_ratio))
         allowed = adjacent & (convex | uncreased)
         np.fill_diagonal(allowed, False)
         return ids, score, crease, adjacent, allowed

@@ -13,11 +13,9 @@ from .._options import Boolean, Interval, MethodOptions, OneOf, option
 from .._validation import (
     MIN_POINTS,
     check_colors,
-    check_int,
     check_normals,
-    check_option,
     check_points,
-    check_random_state,
+    check_run,
     unit_frame,
 )
 from ..graph.distance import _edge_distances
@@ -142,10 +140,7 @@ def fuzzy_decomposition(
     if normals is not None:
         normals = check_normals(normals, len(points))
     options = (options or FuzzyOptions()).replace(**changes)
-    n_parts = check_int(n_parts, name="n_parts", minimum=1, allow_none=True)
-    max_depth = check_int(max_depth, name="max_depth", minimum=0, allow_none=True)
-    boundary = check_option(boundary, ("mincut", "argmax"), name="boundary")
-    rng = check_random_state(random_state)
+    n_parts, max_depth, boundary, rng = check_run(n_parts, max_depth, boundary, random_state)
     local, _, _ = unit_frame(points)
     if normals is None:
         normals = estimate_normals(local)

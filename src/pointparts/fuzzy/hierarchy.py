@@ -9,7 +9,7 @@ from dataclasses import dataclass
 import numpy as np
 from scipy.sparse import csr_array
 
-from .._validation import check_option
+from .._validation import BOUNDARIES, check_option
 from ..errors import PointpartsWarning
 from ..graph.boundary import refine_boundaries
 from ..graph.neighborhood import connected_parts
@@ -310,7 +310,7 @@ def build_hierarchy(distances: np.ndarray, graph: csr_array, angular: csr_array,
     opts = options or SplitOptions()
     check_option(opts.mode, ("kway", "binary"), name="mode")
     check_option(opts.priority, ("sized", "paper"), name="priority")
-    check_option(opts.boundary, ("mincut", "argmax"), name="boundary")
+    check_option(opts.boundary, BOUNDARIES, name="boundary")
     automatic = opts.n_parts is None
     if opts.max_depth is not None:
         max_depth: float = opts.max_depth

@@ -5,7 +5,7 @@ from __future__ import annotations
 import numpy as np
 from scipy.sparse import csr_array
 
-from .._validation import check_float, check_option
+from .._validation import BOUNDARIES, check_float, check_option
 
 __all__ = ["fuzzy_band", "refine_boundaries"]
 
@@ -79,7 +79,7 @@ def refine_boundaries(graph: csr_array, angular: csr_array, membership: np.ndarr
     >>> refine_boundaries(g, ang, p, mean_angular=0.5)[0].tolist()
     [0, 0, 0, 1]
     """
-    check_option(method, ("mincut", "argmax"), name="boundary")
+    check_option(method, BOUNDARIES, name="boundary")
     band = check_float(band, name="band", low=0.0, high=1.0)
     best, second, fuzzy = fuzzy_band(membership, band=band)
     if method == "argmax" or not fuzzy.any():

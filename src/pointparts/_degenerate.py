@@ -1,0 +1,96 @@
+"""Degenerate clouds, handled before any method runs: repeated points, and points on a line.
+
+- Repeated points (a point written several times, a scan merged with itself) carry no shape
+  but break what the methods read of the sampling (spacing, density, areas): the methods run
+  on one copy of each position, and every copy gets the label of its position.
+- Points on one straight line (or all at one place) bound no surface and no volume: a segment
+  is convex, so they are one part, whatever the method. Points on a plane are a plate of no
+  thickness to the convexity method (:func:`pointparts.convexity.carving.plate_grid`): an L is
+  two parts, a disc one.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from .result import Decomposition, tree_from_levels
+
+__all__ = ["COLLINEAR_TOLERANCE", "distinct_points", "flat_rank", "single_part"]
+
+COLLINEAR_TOLERANCE = 1e-9
+"""Points are on a line (a plane) when they leave it by less than this fraction of their extent."""
+
+
+def distinct_points(points: np.ndarray) -> tuple[np.ndarray, np.ndarray] | None:
+    """The distinct rows of ``points`` (n, 3): where they first occur, and which one every row is.
+
+    Returns
+    -------
+    (m,) int64 and (n,) int64, or None
+        The index of the first copy of every distinct row, ascending, and for every row the
+        position of its copy in that list; None when no row repeats (the common case).
+
+    Examples
+    --------
+    >>> first, copy = distinct_points(np.array([[1.0, 0, 0], [0, 0, 0], [1, 0, 0]]))
+    >>> first.tolist(), copy.tolist()
+    ([0, 1], [0, 1, 0])
+    >>> distinct_points(np.eye(3)) is None
+    True
+    """
+    order = np.lexsort(points.T[::-1])
+    ordered = points[order]
+    new = np.ones(len(points), dtype=bool)
+    new[1:] = (ordered[1:] != ordered[:-1]).any(axis=1)
+    if new.all():
+        return None
+    first = order[new]  # the sort is stable: the smallest index of every group of copies
+    rank = np.argsort(first)
+    position = np.empty_like(rank)
+    position[rank] = np.arange(len(rank))
+    copy = np.empty(len(points), dtype=np.int64)
+    copy[order] = position[np.cumsum(new) - 1]
+    return first[rank], copy
+
+
+def flat_rank(local: np.ndarray) -> int:
+    """How many directions the unit-frame points (n, 3) spread in: 0 (one place), 1 (a line), 2, 3.
+
+    A direction counts when the points leave the line (or plane) of the others by more than
+    :data:`COLLINEAR_TOLERANCE` of their extent.
+
+    Examples
+    --------
+    >>> t = np.linspace(-1, 1, 5)[:, None]
+    >>> flat_rank(t * [1.0, 2, 3]), flat_rank(np.c_[t, t**2, 0 * t]), flat_rank(np.c_[t, t**2, t**3])
+    (1, 2, 3)
+    """
+    centred = local - local.mean(axis=0)
+    variance, axes = np.linalg.eigh(centred.T @ centred)  # ascending
+    extent = float(np.abs(centred @ axes[:, 2]).max()) if len(local) else 0.0
+    if extent == 0.0:
+        return 0
+    if variance[0] > 1e-6 * variance[2]:  # clearly spread in three directions (the cheap test)
+        return 3
+    if np.abs(centred @ axes[:, 0]).max() > COLLINEAR_TOLERANCE * extent:
+        return 3
+    if variance[1] > 1e-6 * variance[2]:
+        return 2
+    across = np.linalg.norm(centred - np.outer(centred @ axes[:, 2], axes[:, 2]), axis=1)
+    return 1 if across.max() <= COLLINEAR_TOLERANCE * extent else 2
+
+
+def single_part(normals: np.ndarray, params: dict) -> Decomposition:
+    """The decomposition of n points into one part, a tree of one node; ``normals`` (n, 3).
+
+    Examples
+    --------
+    >>> one = single_part(np.tile([0.0, 0, 1], (4, 1)), {})
+    >>> one.labels.tolist(), one.tree.n_nodes, one.max_depth
+    ([0, 0, 0, 0], 1, 0)
+    """
+    n = len(normals)
+    tree = tree_from_levels(np.zeros((1, n), dtype=np.int64))
+    return Decomposition(labels=np.zeros(n, dtype=np.int64), tree=tree, membership=None,
+                         boundary_mask=np.zeros(n, dtype=bool), base_indices=np.arange(n, dtype=np.int64),
+                         patch=np.arange(n, dtype=np.int64), normals=normals, params=params)
