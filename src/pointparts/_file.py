@@ -136,36 +136,42 @@ def _check_outputs(source: Path, outputs: dict[str, Path | None], *, overwrite: 
 
 
 def _check_can_hold(path: Path, data) -> None:
-    """Write the first points of the result's fields to memory and read them back: an output
-    format that cannot hold the input's properties (their types or names) is refused before
-    the work, not after it."""
+    """Write the first points of the result's fields, and those where each property is least and
+    greatest, to memory and read them back: an output format that cannot hold the input's
+    properties (their types, names or values) is refused before the work, not after it."""
     import io as _io
+    import warnings
 
     import numpy as np
 
-    from .io import result_data, writer_for
+    from ._degenerate import single_part
+    from .io import _READERS, writer_for
     from .io._data import PointCloudData
-    from .result import Decomposition, PartTree
+    from .io.results import writable_result
 
-    k = min(data.n_points, 16)
-    head = PointCloudData(points=data.points[:k], normals=None if data.normals is None else data.normals[:k],
-                          colors=None if data.colors is None else data.colors[:k],
-                          attributes={key: v[:k] for key, v in data.attributes.items()}, source=data.source)
-    zeros = np.zeros(k, dtype=np.int64)
-    tree = PartTree(parent=np.array([-1]), depth=np.array([0]), size=np.array([k]),
-                    representative=np.array([0]), weight=np.ones(1), point_node=zeros)
-    result = Decomposition(labels=zeros, tree=tree, membership=None, boundary_mask=np.zeros(k, bool),
-                           base_indices=np.arange(k), patch=zeros, normals=np.tile([0.0, 0.0, 1.0], (k, 1)))
-    from .io import _READERS
-
+    rows = [np.arange(min(data.n_points, 16))]  # the first rows, and the extremes of every property
+    rows += [np.array([np.argmin(v), np.argmax(v)]) for v in data.attributes.values()
+             if v.size and v.dtype.kind in "iuf"]
+    rows = np.unique(np.concatenate(rows))
+    k = len(rows)
+    head = PointCloudData(points=data.points[rows],
+                          normals=None if data.normals is None else data.normals[rows],
+                          colors=None if data.colors is None else data.colors[rows],
+                          attributes={key: v[rows] for key, v in data.attributes.items()}, source=data.source)
+    result = single_part(np.tile([0.0, 0.0, 1.0], (k, 1)), {})
     buffer = _io.BytesIO()
     buffer.name = os.fspath(path)
-    written = result_data(head, result)
+    with warnings.catch_warnings():  # the renaming is said when the output is written
+        warnings.simplefilter("ignore")
+        written = writable_result(path, head, result)
+    reader = _READERS.get(path.suffix.lower())
     try:
         writer_for(path)(buffer, written)
+        if reader is None:  # a format we only write (VTK): writing it is the test
+            return
         back = _io.BytesIO(buffer.getvalue())
         back.name = buffer.name
-        names = {k.lower() for k in _READERS[path.suffix.lower()](back).attributes}
+        names = {k.lower() for k in reader(back).attributes}
     except Exception as exc:  # a writer refusing a property name or type
         text = str(exc)
         if text.startswith(f"{path}: "):

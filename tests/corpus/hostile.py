@@ -575,17 +575,14 @@ OPTION_CASES: list[Case] = [
          args=["--labels", "{out}/none/l.txt"]),
     option_case("face_labels.xyz", XYZ, "{path}: " + E("--face-labels needs a mesh input (.off, .obj, .stl or a PLY "
                                                 "with faces)"), args=["--face-labels", "{out}/f.txt"]),
-    # write_text writes the header in Latin-1 (np.savetxt's default), so the .xyz would not read back
-    option_case("names.csv", ATTRS, E("{out}/p.xyz: cannot hold the input's properties: not a text point file: "
-                                      "byte offset 48 is not UTF-8 text"), args=["-o", "{out}/p.xyz"]),
-    option_case("space.csv", ATTRS.replace("température".encode(), b"t"),
-                # the name with a space splits in two when the header is read back
-                E("{out}/p.xyz: cannot hold the input's properties: line 2 has 14 columns, expected 15 (as in "
-                  "the header)"), args=["-o", "{out}/p.xyz"]),
-    option_case("long_name.csv", ATTRS, E("{out}/p.las: cannot hold the input's properties: bytes too long (44, "
-                                          "maximum length 32)"), args=["-o", "{out}/p.las"]),
-    option_case("space_name.csv", ATTRS, E("{out}/p.ply: cannot hold the input's properties: space character(s) "
-                                           "in name 'return number'"), args=["-o", "{out}/p.ply"]),
+    # names a format cannot hold are renamed to its convention (a warning, silenced by -q)
+    option_case("names.csv", ATTRS, "", status=0, args=["-o", "{out}/p.xyz"]),
+    option_case("space.csv", ATTRS.replace("température".encode(), b"t"), "", status=0, args=["-o", "{out}/p.txt"]),
+    option_case("long_name.csv", ATTRS, "", status=0, args=["-o", "{out}/p.las"]),
+    option_case("space_name.csv", ATTRS, "", status=0, args=["-o", "{out}/p.ply"]),
+    option_case("return_range.csv", ATTRS.replace(b",1,2,3\n", b",99,2,3\n", 1),
+                E("{out}/p.las: cannot hold the input's properties: 'return_number' holds values from 1 to 99, "
+                  "outside the 0..15 of the LAS dimension of that name (rename it)"), args=["-o", "{out}/p.las"]),
     option_case("size.ply", ply_ascii(), E("--size: width and height must be from 16 to 8192 pixels, got "
                                     "'100000x100000'"), command="render",
          args=["-o", "{out}/a.png", "--size", "100000x100000"]),

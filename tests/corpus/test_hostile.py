@@ -27,7 +27,8 @@ _OUTPUT_FLAGS = {"-o", "--labels", "--tree", "--face-labels"}
 
 def _argv(case: Case, path: Path, out: Path) -> list[str]:
     args = [a.replace("{out}", str(out)).replace("{path}", str(path)) for a in case.args]
-    if case.command == "decompose" and not _OUTPUT_FLAGS & set(args):
+    labelled = "--labels" in args or (case.status and _OUTPUT_FLAGS & set(args))
+    if case.command == "decompose" and not labelled:
         args += ["--labels", str(out / "labels.txt")]
     if case.command == "decompose" and case.status == 0 and path.suffix in (".off", ".obj", ".stl"):
         args += ["--sample", "400"]

@@ -14,7 +14,7 @@ import subprocess
 import numpy as np
 import pytest
 
-from pointparts import datasets, decompose
+from pointparts import PointpartsWarning, datasets, decompose
 from pointparts.io import PointCloudData, load_result, read_points, result_data, write_result_points
 
 pytestmark = pytest.mark.slow  # real third-party programs (CloudCompare, Open3D, ...): CI runs them
@@ -305,3 +305,51 @@ def test_mesh_read_by_its_vertices_keeps_their_normals(tmp_path):
     np.testing.assert_allclose(np.column_stack([vertex["nx"], vertex["ny"], vertex["nz"]]), data.normals)
     np.testing.assert_array_equal(vertex["scalar_label"], result.labels)
     np.testing.assert_array_equal(np.vstack(ply["face"]["vertex_indices"]), data.faces)
+
+
+NAMES = {"return number": "return_number", "température": "temperature", "a" * 44: "a" * 32}
+
+
+@pytest.fixture(scope="module")
+def named(case):
+    data, result, _ = case
+    n = data.n_points
+    values = {name: np.arange(n, dtype=np.int32) * (i + 2) for i, name in enumerate(NAMES)}
+    values["return number"] %= 16  # becomes LAS's own return_number: 4 bits
+    return PointCloudData(data.points, normals=data.normals, attributes=values), result, values
+
+
+def _renamed_write(named, path):
+    data, result, _ = named
+    with pytest.warns(PointpartsWarning, match="property names are") as record:
+        write_result_points(path, data, result)
+    return str(record[0].message)
+
+
+def test_laspy_reads_renamed_extra_bytes(named, tmp_path):
+    laspy = pytest.importorskip("laspy", reason="laspy (the las extra) is not installed")
+    message = _renamed_write(named, tmp_path / "p.las")
+    assert message.endswith("renamed 'return number' -> 'return_number', 'température' -> 'temperature', "
+                            f"'{'a' * 44}' -> '{'a' * 32}'")
+    las = laspy.read(tmp_path / "p.las")
+    for old, new in NAMES.items():
+        np.testing.assert_array_equal(las[new], named[2][old])
+
+
+@pytest.mark.parametrize("ext", [".vtp", ".vtk"])
+def test_pyvista_reads_renamed_arrays(named, tmp_path, ext):
+    pv = pytest.importorskip("pyvista", reason="pyvista does not install here")
+    pytest.importorskip("vtkmodules", reason="vtk (the vtk extra) does not install here")
+    _renamed_write(named, tmp_path / f"p{ext}")
+    mesh = pv.read(tmp_path / f"p{ext}")
+    for old, new in [("return number", "return_number"), ("température", "temperature")]:
+        np.testing.assert_array_equal(mesh.point_data[new], named[2][old])
+
+
+def test_csv_module_reads_renamed_columns_in_utf8(named, tmp_path):
+    message = _renamed_write(named, tmp_path / "p.csv")
+    assert message.endswith("renamed 'return number' -> 'return_number'")  # UTF-8 keeps the accent
+    with open(tmp_path / "p.csv", newline="", encoding="utf-8") as fh:
+        rows = list(csv.DictReader(fh))
+    assert [int(r["température"]) for r in rows] == named[2]["température"].tolist()
+    assert [int(r["return_number"]) for r in rows] == named[2]["return number"].tolist()

@@ -240,7 +240,13 @@ def write_las(file: str | os.PathLike | IO[bytes], data: PointCloudData, *,
         if key in std_values:
             continue
         if key in standard and key not in _SKIP:
-            std_values[key] = np.asarray(v)
+            v = np.asarray(v)
+            dim = laspy.PointFormat(fmt).dimension_by_name(key)
+            if v.size and (v.min() < dim.min or v.max() > dim.max):
+                msg = (f"{name}: {key!r} holds values from {v.min():g} to {v.max():g}, outside the "
+                       f"{dim.min:g}..{dim.max:g} of the LAS dimension of that name (rename it)")
+                raise FileFormatError(msg)
+            std_values[key] = v
         else:
             extras[key] = np.asarray(v)
     header.add_extra_dims([laspy.ExtraBytesParams(name=k, type=_extra_type(v)) for k, v in extras.items()])

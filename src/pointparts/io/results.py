@@ -16,8 +16,9 @@ from ..result import Decomposition, PartTree, tree_from_levels
 from ._atomic import atomic_output
 from ._data import PointCloudData
 
-__all__ = ["MESH_OUTPUTS", "face_labels", "load_result", "ply_result_names", "result_data",
-           "write_face_labels", "write_labels", "write_result_mesh", "write_result_points", "write_tree"]
+__all__ = ["MESH_OUTPUTS", "face_labels", "load_result", "ply_result_names", "portable_names", "result_data",
+           "writable_result", "write_face_labels", "write_labels", "write_result_mesh", "write_result_points",
+           "write_tree"]
 
 
 def load_result(
@@ -268,6 +269,59 @@ def result_data(data: PointCloudData, result: Decomposition) -> PointCloudData:
                           source=data.source, las_header=data.las_header, viewpoint=data.viewpoint)
 
 
+_ASCII_NAMES = {".ply", ".pcd", ".vtp", ".vtk", ".las", ".laz"}
+"""Formats whose property names are ASCII words (PLY and PCD headers, VTK XML, LAS extra bytes)."""
+
+_NAME_LENGTH = {".las": 32, ".laz": 32}
+"""Longest property name, in bytes, of formats that have one (LAS extra bytes)."""
+
+
+def portable_names(names: list[str], suffix: str) -> dict[str, str]:
+    """The property names a format cannot hold, each with the name it gets there.
+
+    Every format but ``.npz`` takes names as words (its header or our text reader splits at
+    blanks and commas): runs of anything but letters, digits and ``_`` become ``_``. PLY, PCD,
+    VTK and LAS take ASCII words only (accents are dropped: ``température`` → ``temperature``),
+    LAS at most 32 bytes. A name made empty, or taken, gets a number.
+
+    Examples
+    --------
+    >>> portable_names(["return number", "température", "label"], ".ply")
+    {'return number': 'return_number', 'température': 'temperature'}
+    >>> portable_names(["température"], ".csv"), portable_names(["a b"], ".npz")
+    ({}, {})
+    >>> portable_names(["a" * 40, "a" * 41], ".las")
+    {'aaaaaaaaaaaaaaaaaaaaaaaaaaaaaaaaaaaaaaaa': 'aaaaaaaaaaaaaaaaaaaaaaaaaaaaaaaa', \
+'aaaaaaaaaaaaaaaaaaaaaaaaaaaaaaaaaaaaaaaaa': 'aaaaaaaaaaaaaaaaaaaaaaaaaaaaaa_2'}
+    """
+    import re
+    import unicodedata
+
+    suffix = suffix.lower()
+    if suffix == ".npz":
+        return {}
+    limit = _NAME_LENGTH.get(suffix)
+    renamed: dict[str, str] = {}
+    taken = set(names)
+    for name in names:
+        new = name
+        if suffix in _ASCII_NAMES:
+            new = unicodedata.normalize("NFKD", new).encode("ascii", "ignore").decode()
+        new = re.sub(r"[^\w]+", "_", new).strip("_") or "property"
+        if limit is not None:
+            new = new[:limit]
+        if new == name:
+            continue
+        number = 1
+        while new in taken:
+            number += 1
+            tail = f"_{number}"
+            new = (new if limit is None else new[:limit - len(tail)]) + tail
+        taken.add(new)
+        renamed[name] = new
+    return renamed
+
+
 def write_result_points(path: str | os.PathLike, data: PointCloudData, result: Decomposition, *,
                         overwrite: bool = False, **options: Any) -> None:
     """Write every input point and property with the decomposition's labels and colours.
@@ -300,10 +354,29 @@ def write_result_points(path: str | os.PathLike, data: PointCloudData, result: D
     if data.faces is not None and Path(path).suffix.lower() in MESH_OUTPUTS:
         write_result_mesh(path, data, result, overwrite=overwrite)
         return
-    out = result_data(data, result)
-    if Path(path).suffix.lower() == ".ply":
-        out = ply_result_names(out)
+    out = writable_result(Path(path), data, result)
     write_points(path, out, overwrite=overwrite, **options)
+
+
+def writable_result(path: Path, data: PointCloudData, result: Decomposition) -> PointCloudData:
+    """:func:`result_data` under the names ``path``'s format holds, saying what was renamed (a warning)."""
+    import warnings
+
+    from ..errors import PointpartsWarning
+
+    out = result_data(data, result)
+    if path.suffix.lower() == ".ply":
+        out = ply_result_names(out)
+    renamed = portable_names(list(out.attributes), path.suffix)
+    if renamed:
+        suffix = path.suffix.lower()
+        rule = "words" if suffix not in _ASCII_NAMES else "ASCII words" + (
+            f" of at most {_NAME_LENGTH[suffix]} bytes" if suffix in _NAME_LENGTH else "")
+        pairs = ", ".join(f"{old!r} -> {new!r}" for old, new in renamed.items())
+        warnings.warn(f"{path}: {suffix} property names are {rule}: renamed {pairs}", PointpartsWarning,
+                      stacklevel=3)
+        out = dataclasses.replace(out, attributes={renamed.get(k, k): v for k, v in out.attributes.items()})
+    return out
 
 
 MESH_OUTPUTS = (".ply", ".obj", ".off")

@@ -300,7 +300,7 @@ def write_text(file: str | os.PathLike | IO[bytes], data: PointCloudData, *, sty
             "pts": str(data.n_points)}[style]
     formats = ["%d" if np.asarray(c).dtype.kind in "iub" else "%.17g" for c in cols]
     table = np.column_stack([np.asarray(c, dtype=np.float64) for c in cols])
-    options = dict(fmt=formats, delimiter=delimiter, header=head, comments="")
+    options = dict(fmt=formats, delimiter=delimiter, header=head, comments="", encoding="utf-8")
     if isinstance(file, (str, os.PathLike)):
         with open(file, "wb") as fh:
             np.savetxt(fh, table, **options)
