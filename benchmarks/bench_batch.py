@@ -2,7 +2,9 @@
 
 Writes FILES synthetic clouds of POINTS points (binary PLY with normals), then times
 
-- loop: :func:`pointparts.batch.decompose_file` on each file in turn, in this process (imports done);
+- loop: :func:`pointparts.batch.decompose_file` on each file in turn, in one process (imports
+  done), with the environment a Dask worker gets (``distributed.nanny.pre-spawn-environ``: one
+  BLAS/OpenMP thread), so that the two differ only by the batch machinery;
 - ``pointparts batch DIR -o OUT --workers 1 --labels -q`` as a command (interpreter start, imports,
   the local cluster's start and stop included);
 - the same with ``--workers 2``.
@@ -46,7 +48,19 @@ def make_clouds(folder: Path, files: int, points: int) -> list[Path]:
     return paths
 
 
-def run_loop(paths: list[Path], root: Path, out: Path) -> float:
+def run_loop(root: Path, out: Path) -> float:
+    """The loop in a fresh process with a Dask worker's environment; its seconds (imports excluded)."""
+    import dask
+
+    worker_env = dask.config.get("distributed.nanny.pre-spawn-environ")
+    env = dict(os.environ, **{key: str(value) for key, value in worker_env.items()})
+    command = [sys.executable, __file__, "--loop", str(root), str(out)]
+    run = subprocess.run(command, check=True, capture_output=True, text=True, env=env)
+    return float(run.stdout.split()[-1])
+
+
+def loop(root: Path, out: Path) -> float:
+    paths = sorted(root.rglob("*.ply"))
     start = time.perf_counter()
     for path in paths:
         target = out / path.relative_to(root).parent
@@ -80,7 +94,11 @@ def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--files", type=int, default=200)
     parser.add_argument("--points", type=int, default=20000)
+    parser.add_argument("--loop", nargs=2, type=Path, metavar=("IN", "OUT"), help=argparse.SUPPRESS)
     args = parser.parse_args()
+    if args.loop:  # the child process of run_loop
+        print(loop(*args.loop))
+        return
     print(f"machine: {platform.machine()}, {os.cpu_count()} cores, {platform.python_version()}; "
           f"load average before: {' '.join(f'{x:.1f}' for x in os.getloadavg())}")
     with tempfile.TemporaryDirectory() as tmp:
@@ -88,7 +106,7 @@ def main() -> None:
         paths = make_clouds(tmp / "in", args.files, args.points)
         n = len(paths)
         print(f"{n} clouds of {args.points} points")
-        times = {"loop": run_loop(paths, tmp / "in", tmp / "loop")}
+        times = {"loop": run_loop(tmp / "in", tmp / "loop")}
         print(f"loop       {times['loop']:8.1f} s  {60 * n / times['loop']:7.1f} files/min", flush=True)
         for workers in (1, 2):
             key = f"batch -w {workers}"

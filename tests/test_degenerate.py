@@ -169,3 +169,14 @@ def test_depth_zero_is_refused_by_every_entry(entry):
     shape = datasets.dumbbell(500, random_state=0)
     with pytest.raises(InvalidInputError, match="max_depth must be at least 1, got 0"):
         entry(shape.points, shape.normals, max_depth=0)
+
+
+@pytest.mark.slow
+def test_a_million_repeated_points_are_the_cloud_they_repeat(dumbbell):
+    """Five hundred copies of each of 2000 points (the report's millions of duplicates read as
+    "not closed"): the same three parts as the 2000 points alone."""
+    shape, alone = dumbbell
+    result = decompose(np.tile(shape.points, (500, 1)), np.tile(shape.normals, (500, 1)), random_state=0)
+    assert result.params["distinct_points"] == 2000 and result.params["occupancy"] == "winding number"
+    assert rand_index_error(result.labels[:2000], alone.labels) <= 0.01
+    assert np.array_equal(result.labels.reshape(500, 2000), np.tile(result.labels[:2000], (500, 1)))
