@@ -84,11 +84,11 @@ def _method_kwargs(args: argparse.Namespace) -> dict:
             raise InvalidInputError(msg)
         method, dot, name = key.rpartition(".")
         if dot and method not in METHODS:
-            msg = f"--set {key}: unknown method {method!r}; methods: {', '.join(METHODS)}"
+            msg = f"--set {key}: unknown method {method!r}; methods: {', '.join(sorted(METHODS))}"
             raise InvalidInputError(msg)
-        if dot:
-            METHODS[method].options.parse(name, text)  # refuses an option the named method does not have
-        else:
+        if dot and method != args.method:
+            METHODS[method].options.parse(name, text)  # an option that method does not have: that message
+        elif not dot:
             owners = [m for m, reg in METHODS.items()
                       if name in reg.options.field_names() or name in reg.options.renamed]
             method = args.method if args.method in owners or not owners else owners[0]
@@ -99,7 +99,7 @@ def _method_kwargs(args: argparse.Namespace) -> dict:
     values = {name: chosen.parse(name, text) for name, text in given.items()}
     fallback = None if args.fallback.strip().lower() == "none" else args.fallback
     if fallback is not None and fallback not in METHODS:
-        msg = f"--fallback must be one of {', '.join(METHODS)} or none, got {args.fallback!r}"
+        msg = f"--fallback must be one of {', '.join(sorted(METHODS))} or none, got {args.fallback!r}"
         raise InvalidInputError(msg)
     return dict(method=chosen().replace(**values), n_parts=getattr(args, "parts", None), max_depth=args.depth,
                 boundary=args.boundary, smooth_normals=args.smooth_normals, fallback=fallback,
