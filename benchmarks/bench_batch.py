@@ -51,6 +51,7 @@ def make_clouds(folder: Path, files: int, points: int) -> list[Path]:
 def run_loop(root: Path, out: Path) -> float:
     """The loop in a fresh process with a Dask worker's environment; its seconds (imports excluded)."""
     import dask
+    import distributed  # noqa: F401  (loads its configuration)
 
     worker_env = dask.config.get("distributed.nanny.pre-spawn-environ")
     env = dict(os.environ, **{key: str(value) for key, value in worker_env.items()})
