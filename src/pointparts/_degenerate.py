@@ -38,19 +38,25 @@ def distinct_points(points: np.ndarray) -> tuple[np.ndarray, np.ndarray] | None:
     >>> distinct_points(np.eye(3)) is None
     True
     """
-    order = np.lexsort(points.T[::-1])
-    ordered = points[order]
-    new = np.ones(len(points), dtype=bool)
+    n = len(points)
+    x = np.sort(points[:, 0])  # only rows of equal x can repeat: a sort of values is the cheap test
+    repeated_x = x[1:][x[1:] == x[:-1]]
+    if not repeated_x.size:
+        return None
+    candidates = np.flatnonzero(np.isin(points[:, 0], repeated_x))
+    order = np.lexsort(points[candidates].T[::-1])  # stable: copies in ascending index order
+    ordered = points[candidates[order]]
+    new = np.ones(len(candidates), dtype=bool)
     new[1:] = (ordered[1:] != ordered[:-1]).any(axis=1)
     if new.all():
         return None
-    first = order[new]  # the sort is stable: the smallest index of every group of copies
-    rank = np.argsort(first)
-    position = np.empty_like(rank)
-    position[rank] = np.arange(len(rank))
-    copy = np.empty(len(points), dtype=np.int64)
-    copy[order] = position[np.cumsum(new) - 1]
-    return first[rank], copy
+    firsts = candidates[order[new]]
+    representative = np.arange(n)
+    representative[candidates[order]] = firsts[np.cumsum(new) - 1]
+    first = np.flatnonzero(representative == np.arange(n))
+    position = np.empty(n, dtype=np.int64)
+    position[first] = np.arange(len(first))
+    return first, position[representative]
 
 
 def flat_rank(local: np.ndarray) -> int:
