@@ -146,6 +146,15 @@ def check_random_state(seed: Any) -> np.random.Generator:
     raise InvalidInputError(msg)
 
 
+def query_threads() -> int:
+    """Threads for scipy's k-d tree queries: ``OMP_NUM_THREADS`` when set (a Dask worker sets 1,
+    so that workers sharing a machine do not oversubscribe it), else every core (-1)."""
+    import os
+
+    value = os.environ.get("OMP_NUM_THREADS", "").strip()
+    return int(value) if value.isdigit() and int(value) > 0 else -1
+
+
 BOUNDARIES = ("mincut", "argmax")
 """How every method decides the points of a fuzzy band (``boundary=``)."""
 

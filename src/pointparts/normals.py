@@ -7,7 +7,7 @@ from scipy.sparse import coo_array
 from scipy.sparse.csgraph import breadth_first_order, connected_components, minimum_spanning_tree
 from scipy.spatial import cKDTree
 
-from ._validation import check_int, check_normals, check_points
+from ._validation import check_int, check_normals, check_points, query_threads
 
 __all__ = ["estimate_normals", "orient_normals", "smooth_normals", "surface_variation"]
 
@@ -23,7 +23,7 @@ def _local_pca(points: np.ndarray, n_neighbors: int) -> tuple[np.ndarray, np.nda
     variation = np.empty(n)
     for start in range(0, n, _CHUNK):
         stop = min(start + _CHUNK, n)
-        _, idx = tree.query(points[start:stop], k=k, workers=-1)
+        _, idx = tree.query(points[start:stop], k=k, workers=query_threads())
         nb = points[idx.reshape(stop - start, k)]
         nb = nb - nb.mean(axis=1, keepdims=True)
         cov = np.einsum("nki,nkj->nij", nb, nb)
@@ -102,7 +102,7 @@ def _orient_normals(points: np.ndarray, normals: np.ndarray, n_neighbors: int) -
     if n < 2:
         return normals
     k = min(n_neighbors + 1, n)
-    dist, idx = cKDTree(points).query(points, k=k, workers=-1)
+    dist, idx = cKDTree(points).query(points, k=k, workers=query_threads())
     rows = np.repeat(np.arange(n), k - 1)
     cols = idx[:, 1:].ravel()
     length = dist[:, 1:].ravel()

@@ -7,7 +7,7 @@ from typing import Any
 
 import numpy as np
 
-from ._validation import check_labels
+from ._validation import check_labels, query_threads
 from .errors import InvalidInputError
 
 __all__ = ["Decomposition", "PartTree", "relabel_sequential", "subtree_sizes", "tree_from_levels"]
@@ -329,7 +329,7 @@ class Decomposition:
         if nearest is None:
             from scipy.spatial import cKDTree
 
-            nearest = cKDTree(points[keep]).query(points, workers=-1)[1]
+            nearest = cKDTree(points[keep]).query(points, workers=query_threads())[1]
         tree = self.tree
         point_node = tree.point_node[nearest]
         full = PartTree(parent=tree.parent, depth=tree.depth, size=subtree_sizes(tree.parent, point_node),

@@ -168,6 +168,24 @@ def test_the_methods_own_processes_stay_off_in_a_worker(client):
     assert dist[0, n - 1] == n - 1 and dist[n - 1, 0] == n - 1 and dist[10, 4] == 6
 
 
+def _worker_threads():
+    import dask
+
+    from pointparts._validation import query_threads
+
+    return query_threads(), dask.config.get("distributed.worker.profile.enabled")
+
+
+def test_a_worker_queries_on_one_thread_without_the_profiler(client, monkeypatch):
+    """Two workers on two cores: each k-d query on one thread (OMP_NUM_THREADS=1, which Dask
+    sets in its workers), and no statistical profiler; outside a worker every core."""
+    assert set(client.run(_worker_threads).values()) == {(1, False)}
+    monkeypatch.delenv("OMP_NUM_THREADS", raising=False)
+    assert _worker_threads()[0] == -1
+    monkeypatch.setenv("OMP_NUM_THREADS", "3")
+    assert _worker_threads()[0] == 3
+
+
 @pytest.mark.slow
 def test_ctrl_c_leaves_no_partial_output_and_resume_finishes(folder, tmp_path):
     out = tmp_path / "out"

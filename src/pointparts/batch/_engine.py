@@ -80,8 +80,10 @@ def dask_client(*, client: Any = None, scheduler: str | None = None, workers: in
         msg = f"workers must be a positive number, got {workers}"
         raise InvalidInputError(msg)
     # A worker that dies (out of memory) fails its task at once instead of killing other workers
-    # with it in turn; a worker is given no more tasks than its one thread runs.
-    config = {"distributed.scheduler.allowed-failures": 0, "distributed.scheduler.worker-saturation": 1.0}
+    # with it in turn; a worker is given no more tasks than its one thread runs; its statistical
+    # profiler (a stack sample every 10 ms, for the dashboard) is off unless the dashboard is asked for.
+    config = {"distributed.scheduler.allowed-failures": 0, "distributed.scheduler.worker-saturation": 1.0,
+              "distributed.worker.profile.enabled": bool(dashboard)}
     with _quiet_dask(), dask.config.set(config):
         cluster = distributed.LocalCluster(n_workers=n, threads_per_worker=1, processes=True,
                                            memory_limit=memory_limit, silence_logs=logging.ERROR,

@@ -21,6 +21,7 @@ from .._validation import (
     check_normals,
     check_points,
     check_run,
+    query_threads,
     unit_frame,
 )
 from ..errors import NotClosedError, PointpartsWarning
@@ -344,7 +345,7 @@ def _label_points(points: np.ndarray, normals: np.ndarray, samples: _Samples, pi
 
     n, s = len(points), len(samples.index)
     kd = cKDTree(points)
-    nd, ni = kd.query(points, k=min(_BAND_NEIGHBOURS, n - 1) + 1, workers=-1)
+    nd, ni = kd.query(points, k=min(_BAND_NEIGHBOURS, n - 1) + 1, workers=query_threads())
     k = _GRAPH_NEIGHBOURS
     rows = np.repeat(np.arange(n), k)
     lengths = np.maximum(nd[:, 1:k + 1].ravel(), 1e-12)

@@ -21,7 +21,14 @@ import numpy as np
 from scipy import ndimage
 from scipy.spatial import cKDTree
 
-from .._validation import check_float, check_int, check_normals, check_points, check_random_state
+from .._validation import (
+    check_float,
+    check_int,
+    check_normals,
+    check_points,
+    check_random_state,
+    query_threads,
+)
 from ..sampling import random_subset
 
 __all__ = ["OccupancyGrid", "occupancy_grid", "point_areas", "winding_number"]
@@ -313,14 +320,14 @@ def _occupancy_grid(points: np.ndarray, normals: np.ndarray, *, resolution: int 
     source = random_subset(points, max_winding_points, rng)
     k = min(_AREA_NEIGHBOURS, len(source) - 1)
     if len(source) == len(points):  # one neighbour query gives the spacing and the areas
-        dist, _ = cKDTree(points).query(points, k=k + 1, workers=-1)
+        dist, _ = cKDTree(points).query(points, k=k + 1, workers=query_threads())
         w_points, w_normals = points, normals
     else:
-        dist, _ = cKDTree(points).query(points, k=2, workers=-1)
+        dist, _ = cKDTree(points).query(points, k=2, workers=query_threads())
         w_points, w_normals = points[source], normals[source]
     spacing = float(dist[:, 1].mean())
     if len(source) < len(points):
-        dist, _ = cKDTree(w_points).query(w_points, k=k + 1, workers=-1)
+        dist, _ = cKDTree(w_points).query(w_points, k=k + 1, workers=query_threads())
     areas = _areas_from_distances(dist, k)
     lo, hi = points.min(axis=0), points.max(axis=0)
     cell = max(float((hi - lo).max()) / resolution, spacing_factor * spacing, 1e-12)
