@@ -14,7 +14,7 @@ and prints files per minute, the overhead per file of ``--workers 1`` against th
 runs are compared. Run on an idle machine for figures that mean something; the load average is
 printed before and after.
 
-    PYTHONPATH=src python benchmarks/bench_batch.py [--files 200] [--points 20000]
+    PYTHONPATH=src python benchmarks/bench_batch.py [--files 200] [--points 20000] [--machine-scaling]
 """
 
 from __future__ import annotations
@@ -48,16 +48,33 @@ def make_clouds(folder: Path, files: int, points: int) -> list[Path]:
     return paths
 
 
-def run_loop(root: Path, out: Path) -> float:
-    """The loop in a fresh process with a Dask worker's environment; its seconds (imports excluded)."""
+def _worker_env() -> dict[str, str]:
+    """This environment with what Dask sets in its workers (one BLAS/OpenMP thread)."""
     import dask
     import distributed  # noqa: F401  (loads its configuration)
 
     worker_env = dask.config.get("distributed.nanny.pre-spawn-environ")
-    env = dict(os.environ, **{key: str(value) for key, value in worker_env.items()})
+    return dict(os.environ, **{key: str(value) for key, value in worker_env.items()})
+
+
+def run_loop(root: Path, out: Path) -> float:
+    """The loop in a fresh process with a Dask worker's environment; its seconds (imports excluded)."""
     command = [sys.executable, __file__, "--loop", str(root), str(out)]
-    run = subprocess.run(command, check=True, capture_output=True, text=True, env=env)
+    run = subprocess.run(command, check=True, capture_output=True, text=True, env=_worker_env())
     return float(run.stdout.split()[-1])
+
+
+def run_two_loops(root: Path, work: Path) -> float:
+    """The machine's own scaling: two loops at once on half the files each; the slower one's seconds."""
+    halves = [work / "half0", work / "half1"]
+    for k, path in enumerate(sorted(root.rglob("*.ply"))):
+        target = halves[k % 2] / path.relative_to(root)
+        target.parent.mkdir(parents=True, exist_ok=True)
+        os.link(path, target)
+    commands = [[sys.executable, __file__, "--loop", str(half), str(work / f"out{k}")]
+                for k, half in enumerate(halves)]
+    runs = [subprocess.Popen(c, stdout=subprocess.PIPE, text=True, env=_worker_env()) for c in commands]
+    return max(float(r.communicate()[0].split()[-1]) for r in runs)
 
 
 def loop(root: Path, out: Path) -> float:
@@ -95,6 +112,8 @@ def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--files", type=int, default=200)
     parser.add_argument("--points", type=int, default=20000)
+    parser.add_argument("--machine-scaling", action="store_true",
+                        help="also time two plain loops at once, half the files each (the machine's ceiling)")
     parser.add_argument("--loop", nargs=2, type=Path, metavar=("IN", "OUT"), help=argparse.SUPPRESS)
     args = parser.parse_args()
     if args.loop:  # the child process of run_loop
@@ -120,6 +139,10 @@ def main() -> None:
         scaling = times["batch -w 1"] / times["batch -w 2"] / 2
         print(f"overhead per file, --workers 1 vs loop: {overhead:+.3f} s (target <= 0.1 s)")
         print(f"scaling 1 -> 2 workers: {100 * scaling:.0f}% of ideal (target >= 85%)")
+        if args.machine_scaling:
+            pair = run_two_loops(tmp / "in", tmp / "pair")
+            print(f"two plain loops at once, {n // 2} files each: {pair:.1f} s; the machine scales to "
+                  f"{100 * times['loop'] / pair / 2:.0f}% of ideal")
         same = same_labels(tmp / "loop", tmp / "w1") and same_labels(tmp / "loop", tmp / "w2")
         print(f"labels identical in the three runs: {same}")
     print(f"load average after: {' '.join(f'{x:.1f}' for x in os.getloadavg())}")
