@@ -282,7 +282,7 @@ def portable_names(names: list[str], suffix: str) -> dict[str, str]:
     Every format but ``.npz`` takes names as words (its header or our text reader splits at
     blanks and commas): runs of anything but letters, digits and ``_`` become ``_``. PLY, PCD,
     VTK and LAS take ASCII words only (accents are dropped: ``température`` → ``temperature``),
-    LAS at most 32 bytes. A name made empty, or taken, gets a number.
+    LAS at most 32 bytes. A name left empty becomes ``property``; one already taken gets a number.
 
     Examples
     --------
