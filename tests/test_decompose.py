@@ -27,7 +27,7 @@ MAX_RI_ERROR = 0.05
 # criterion sits at a tie there; re-normalising the points once more gives back the 5 parts.
 KNOWN_MISSES = {
     "fuzzy": {("table", True), ("table", False), ("quadruped", False), ("cross", False)},
-    "convexity": {("table", True), ("table", False), ("quadruped", False)},
+    "convexity": {("table", True), ("table", False)},
 }
 
 

@@ -168,6 +168,18 @@ def test_the_methods_own_processes_stay_off_in_a_worker(client):
     assert dist[0, n - 1] == n - 1 and dist[n - 1, 0] == n - 1 and dist[10, 4] == 6
 
 
+def _omp_threads():
+    return os.environ.get("OMP_NUM_THREADS")
+
+
+def test_a_local_cluster_leaves_the_environment_as_it_was():
+    """Dask writes its workers' settings into the starting process's environment; we undo it."""
+    before = dict(os.environ)
+    with dask_client(workers=1) as c:
+        assert set(c.run(_omp_threads).values()) == {"1"}
+    assert dict(os.environ) == before
+
+
 def _worker_threads():
     import dask
 

@@ -164,11 +164,16 @@ def test_large_cloud_is_decomposed_on_a_subset_and_every_point_labelled():
 
 @pytest.mark.slow
 def test_open_cloud_is_carved_or_raises_and_decompose_falls_back(flat_plane):
-    """A flat square is one view (carved from an estimated viewpoint); two crossing sheets are
-    neither closed nor one view: the method raises and decompose falls back, saying why."""
+    """A dome is one view (carved from an estimated viewpoint), a flat square a plate; two
+    crossing sheets are neither closed nor one view: the method raises and decompose falls
+    back, saying why."""
     flat = convexity_decomposition(flat_plane.points, flat_plane.normals, **FAST)
-    assert flat.params["occupancy"] == "carved from an estimated viewpoint"
-    assert flat.labels.shape == (len(flat_plane.points),)
+    assert flat.params["occupancy"] == "a plate (points on a plane)"
+    assert flat.labels.shape == (len(flat_plane.points),) and flat.n_parts == 1
+    dome = flat_plane.points.copy()
+    dome[:, 2] = -0.4 * (dome[:, :2] ** 2).sum(axis=1)
+    carved = convexity_decomposition(dome, flat_plane.normals, **FAST)
+    assert carved.params["occupancy"] == "carved from an estimated viewpoint"
     g = np.stack(np.meshgrid(np.linspace(-1, 1, 40), np.linspace(-1, 1, 40)), -1).reshape(-1, 2)
     zeros = np.zeros(len(g))
     sheets = np.vstack([np.column_stack([g[:, 0], zeros, g[:, 1]]),

@@ -84,7 +84,9 @@ def _kill_during(cloud: Path, out: Path, after: str, sig: int, *,
 @pytest.mark.parametrize("stage", STAGES)
 def test_kill_at_every_stage(cloud, tmp_path, stage, name):
     sig, expected = SIGNALS[name]
-    status, err, left = _kill_during(cloud, tmp_path, STAGES[stage], sig)
+    # Inside the shortest paths, wait for their worker processes: the stage lasts about 2 s, and
+    # a test process slowed down by a loaded machine could otherwise signal a finished run.
+    status, err, left = _kill_during(cloud, tmp_path, STAGES[stage], sig, workers=stage == "shortest paths")
     assert status == expected
     assert "Traceback" not in err
     assert left == []

@@ -84,7 +84,7 @@ def dask_client(*, client: Any = None, scheduler: str | None = None, workers: in
     # profiler (a stack sample every 10 ms, for the dashboard) is off unless the dashboard is asked for.
     config = {"distributed.scheduler.allowed-failures": 0, "distributed.scheduler.worker-saturation": 1.0,
               "distributed.worker.profile.enabled": bool(dashboard)}
-    with _quiet_dask(), dask.config.set(config):
+    with _quiet_dask(), dask.config.set(config), _environment_kept():
         cluster = distributed.LocalCluster(n_workers=n, threads_per_worker=1, processes=True,
                                            memory_limit=memory_limit, silence_logs=logging.ERROR,
                                            dashboard_address=":0", scheduler_kwargs={"dashboard": dashboard})
@@ -92,6 +92,21 @@ def dask_client(*, client: Any = None, scheduler: str | None = None, workers: in
             if dashboard:
                 log.info("dask dashboard: %s", local.dashboard_link)
             yield local
+
+
+@contextlib.contextmanager
+def _environment_kept() -> Iterator[None]:
+    """Undo what starting a local cluster writes into this process's environment (its workers'
+    ``OMP_NUM_THREADS=1``, ``PYTHONHASHSEED``, ...), so that a notebook is left as it was."""
+    import os
+
+    saved = dict(os.environ)
+    try:
+        yield
+    finally:
+        for key in set(os.environ) - set(saved):
+            del os.environ[key]
+        os.environ.update(saved)
 
 
 @contextlib.contextmanager
