@@ -31,7 +31,7 @@ def cone(n: int, seed: int) -> tuple[np.ndarray, np.ndarray]:
     theta = rng.uniform(0, 2 * np.pi, n)
     ring = np.column_stack([np.cos(theta), np.sin(theta)])
     base = rng.uniform(size=n) < 0.3
-    radius = np.where(base, np.sqrt(rng.uniform(size=n)), np.sqrt(rng.uniform(size=n)))
+    radius = np.sqrt(rng.uniform(size=n))  # uniform by area on the base disc and on the side alike
     points = np.column_stack([radius[:, None] * ring, np.where(base, 0.0, 2 * (1 - radius))])
     side = np.column_stack([2 * ring, np.ones(n)]) / np.sqrt(5)
     normals = np.where(base[:, None], [0.0, 0.0, -1.0], side)

@@ -15,7 +15,7 @@ import numpy as np
 
 from .result import Decomposition, tree_from_levels
 
-__all__ = ["COLLINEAR_TOLERANCE", "distinct_points", "flat_rank", "single_part"]
+__all__ = ["COLLINEAR_TOLERANCE", "distinct_points", "flat_rank", "plane_normal", "single_part"]
 
 COLLINEAR_TOLERANCE = 1e-9
 """Points are on a line (a plane) when they leave it by less than this fraction of their extent."""
@@ -59,6 +59,18 @@ def distinct_points(points: np.ndarray) -> tuple[np.ndarray, np.ndarray] | None:
     return first, position[representative]
 
 
+def _principal_axes(points: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """The points (n, 3) centred, and the variances (3,) ascending and axes (3 columns) of their scatter."""
+    centred = points - points.mean(axis=0)
+    variance, axes = np.linalg.eigh(centred.T @ centred)
+    return centred, variance, axes
+
+
+def plane_normal(points: np.ndarray) -> np.ndarray:
+    """Unit normal (3,) of the plane the points (n, 3) lie nearest to (their axis of least spread)."""
+    return _principal_axes(points)[2][:, 0]
+
+
 def flat_rank(local: np.ndarray) -> int:
     """How many directions the unit-frame points (n, 3) spread in: 0 (one place), 1 (a line), 2, 3.
 
@@ -71,8 +83,7 @@ def flat_rank(local: np.ndarray) -> int:
     >>> flat_rank(t * [1.0, 2, 3]), flat_rank(np.c_[t, t**2, 0 * t]), flat_rank(np.c_[t, t**2, t**3])
     (1, 2, 3)
     """
-    centred = local - local.mean(axis=0)
-    variance, axes = np.linalg.eigh(centred.T @ centred)  # ascending
+    centred, variance, axes = _principal_axes(local)
     extent = float(np.abs(centred @ axes[:, 2]).max()) if len(local) else 0.0
     if extent == 0.0:
         return 0

@@ -14,7 +14,7 @@ from scipy.sparse import csr_array
 from scipy.sparse.csgraph import dijkstra
 from scipy.spatial import cKDTree
 
-from .._degenerate import flat_rank
+from .._degenerate import flat_rank, plane_normal
 from .._options import Interval, MethodOptions, OneOf, option
 from .._validation import (
     MIN_POINTS,
@@ -233,8 +233,7 @@ def _occupancy(points: np.ndarray, normals: np.ndarray, viewpoint: np.ndarray | 
     if flat_rank(points) == 2:
         log.debug("convexity: the points lie on a plane: a plate of no thickness")
         grid = plate_grid(points, resolution=options.resolution)
-        centred = points - points.mean(axis=0)
-        side = np.linalg.eigh(centred.T @ centred)[1][:, 0]  # the plane's normal
+        side = plane_normal(points)
         return grid, normals * np.where(normals @ side < 0, -1.0, 1.0)[:, None], _PLATE
     if viewpoint is not None and _behind(points, viewpoint):
         warnings.warn("the viewpoint given has points on every side of it (a default of 0, 0, 0 in a file?): "

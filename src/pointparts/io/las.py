@@ -221,7 +221,8 @@ def write_las(file: str | os.PathLike | IO[bytes], data: PointCloudData, *,
             offset, span = np.zeros(3), 1.0
         header.offsets = offset
         header.scales = np.full(3, _scale(span))
-    standard = set(laspy.PointFormat(fmt).dimension_names)
+    point_format = laspy.PointFormat(fmt)
+    standard = set(point_format.dimension_names)
     extras: dict[str, np.ndarray] = {}
     if data.normals is not None:
         for i, c in enumerate(("nx", "ny", "nz")):
@@ -241,7 +242,7 @@ def write_las(file: str | os.PathLike | IO[bytes], data: PointCloudData, *,
             continue
         if key in standard and key not in _SKIP:
             v = np.asarray(v)
-            dim = laspy.PointFormat(fmt).dimension_by_name(key)
+            dim = point_format.dimension_by_name(key)
             if v.size and (v.min() < dim.min or v.max() > dim.max):
                 msg = (f"{name}: {key!r} holds values from {v.min():g} to {v.max():g}, outside the "
                        f"{dim.min:g}..{dim.max:g} of the LAS dimension of that name (rename it)")

@@ -11,7 +11,7 @@ from typing import Any
 import numpy as np
 
 from .._validation import check_labels
-from ..errors import FileFormatError, InvalidInputError
+from ..errors import FileFormatError, InvalidInputError, PointpartsWarning
 from ..result import Decomposition, PartTree, tree_from_levels
 from ._atomic import atomic_output
 from ._data import PointCloudData
@@ -361,8 +361,6 @@ def write_result_points(path: str | os.PathLike, data: PointCloudData, result: D
 def writable_result(path: Path, data: PointCloudData, result: Decomposition) -> PointCloudData:
     """:func:`result_data` under the names ``path``'s format holds, saying what was renamed (a warning)."""
     import warnings
-
-    from ..errors import PointpartsWarning
 
     out = result_data(data, result)
     if path.suffix.lower() == ".ply":
