@@ -84,6 +84,17 @@ def test_trimesh_mesh_is_sampled_like_a_mesh_file(tmp_path):
     assert d.colors[0].tolist() == [10, 20, 30] and d.normals is None
 
 
+def test_array_subclasses_are_arrays(shape, reference):
+    """A library's ndarray subclass (trimesh's TrackedArray of ``mesh.vertices``) is an array."""
+    trimesh = pytest.importorskip("trimesh")
+    points = trimesh.caching.tracked_array(shape.points)
+    assert type(points).__module__.startswith("trimesh")
+    normals = trimesh.caching.tracked_array(shape.normals)
+    assert np.array_equal(decompose(points, normals, method="fuzzy", n_parts=3).labels, reference)
+    np.testing.assert_array_equal(read_points(np.column_stack([points, normals]).view(type(points))).normals,
+                                  shape.normals)
+
+
 @pytest.mark.slow
 def test_pyvista_polydata(shape, reference):
     pv = pytest.importorskip("pyvista", reason="pyvista does not install here")
@@ -93,6 +104,8 @@ def test_pyvista_polydata(shape, reference):
     d = read_points(cloud)
     assert d.attributes["part"].tolist() == shape.labels.tolist()
     _same_as_arrays(cloud, reference)
+    assert np.array_equal(decompose(cloud.points, cloud.point_data["Normals"], method="fuzzy",
+                                    n_parts=3).labels, reference)  # pyvista_ndarray: an array
     sphere = read_points(pv.Sphere(), sample=300)
     assert sphere.points.shape == (300, 3) and sphere.faces is not None
     np.testing.assert_allclose(np.linalg.norm(sphere.points, axis=1), 0.5, atol=0.02)

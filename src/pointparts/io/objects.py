@@ -23,6 +23,8 @@ _LIBRARIES = ("open3d", "trimesh", "pyvista", "torch")
 
 
 def _library(obj: Any) -> str | None:
+    if isinstance(obj, np.ndarray):  # an array subclass (trimesh's TrackedArray, pyvista_ndarray) is an array
+        return None
     root = type(obj).__module__.split(".", 1)[0]
     return root if root in _LIBRARIES else None
 
