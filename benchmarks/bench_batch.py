@@ -1,18 +1,22 @@
 """Batch throughput: a plain loop in one process vs ``pointparts batch --workers 1`` and ``--workers 2``.
 
-Writes FILES synthetic clouds of POINTS points (binary PLY with normals), then times
+Writes FILES synthetic clouds of POINTS points (binary PLY with normals) in two halves A and B
+(every shape equally often in each), then times
 
 - loop: :func:`pointparts.batch.decompose_file` on each file in turn, in one process (imports
   done), with the environment a Dask worker gets (``distributed.nanny.pre-spawn-environ``: one
   BLAS/OpenMP thread), so that the two differ only by the batch machinery;
 - ``pointparts batch DIR -o OUT --workers 1 --labels -q`` as a command (interpreter start, imports,
   the local cluster's start and stop included);
-- the same with ``--workers 2``.
+- the same with ``--workers 2``;
+- with ``--machine-scaling``, two plain loops at once, one per half: the machine's own ceiling.
 
-and prints files per minute, the overhead per file of ``--workers 1`` against the loop (target
-<= 0.1 s) and the scaling from 1 to 2 workers (target >= 85% of ideal). The labels of the three
-runs are compared. Run on an idle machine for figures that mean something; the load average is
-printed before and after.
+in the order loop A, w1 A, w2 A, [two loops], w2 B, w1 B, loop B: the speed of this shared VM
+drifts by 10 % over minutes (the same work timed again), and the mirrored order cancels a
+drift that is linear in time, so that each figure is a sum over both halves. Prints files per
+minute, the overhead per file of ``--workers 1`` against the loop (target <= 0.1 s) and the
+scaling from 1 to 2 workers (target >= 85% of ideal), and compares the labels of the runs.
+Run on an idle machine; the load average is printed before and after.
 
     PYTHONPATH=src python benchmarks/bench_batch.py [--files 200] [--points 20000] [--machine-scaling]
 """
@@ -38,10 +42,12 @@ SHAPES = ("dumbbell", "snowman", "cross", "table", "quadruped", "l_shape")
 
 
 def make_clouds(folder: Path, files: int, points: int) -> list[Path]:
+    """Write the clouds under ``folder/A`` and ``folder/B``, alternating blocks of one cloud per shape."""
     paths = []
     for i in range(files):
         shape = datasets.make_shape(SHAPES[i % len(SHAPES)], n_points=points, random_state=i)
-        path = folder / f"g{i // 50:02d}" / f"cloud{i:04d}.ply"
+        half = "AB"[i // len(SHAPES) % 2]
+        path = folder / half / f"g{i // 50:02d}" / f"cloud{i:04d}.ply"
         path.parent.mkdir(parents=True, exist_ok=True)
         io.write_points(path, io.PointCloudData(shape.points, normals=shape.normals))
         paths.append(path)
@@ -64,15 +70,10 @@ def run_loop(root: Path, out: Path) -> float:
     return float(run.stdout.split()[-1])
 
 
-def run_two_loops(root: Path, work: Path) -> float:
-    """The machine's own scaling: two loops at once on half the files each; the slower one's seconds."""
-    halves = [work / "half0", work / "half1"]
-    for k, path in enumerate(sorted(root.rglob("*.ply"))):
-        target = halves[k % 2] / path.relative_to(root)
-        target.parent.mkdir(parents=True, exist_ok=True)
-        os.link(path, target)
-    commands = [[sys.executable, __file__, "--loop", str(half), str(work / f"out{k}")]
-                for k, half in enumerate(halves)]
+def run_two_loops(halves: list[Path], outs: list[Path]) -> float:
+    """Two loops at once, one per half; the slower one's seconds."""
+    commands = [[sys.executable, __file__, "--loop", str(half), str(out)]
+                for half, out in zip(halves, outs, strict=True)]
     runs = [subprocess.Popen(c, stdout=subprocess.PIPE, text=True, env=_worker_env()) for c in commands]
     return max(float(r.communicate()[0].split()[-1]) for r in runs)
 
@@ -113,7 +114,7 @@ def main() -> None:
     parser.add_argument("--files", type=int, default=200)
     parser.add_argument("--points", type=int, default=20000)
     parser.add_argument("--machine-scaling", action="store_true",
-                        help="also time two plain loops at once, half the files each (the machine's ceiling)")
+                        help="also time two plain loops at once, one per half (the machine's ceiling)")
     parser.add_argument("--loop", nargs=2, type=Path, metavar=("IN", "OUT"), help=argparse.SUPPRESS)
     args = parser.parse_args()
     if args.loop:  # the child process of run_loop
@@ -123,26 +124,32 @@ def main() -> None:
           f"load average before: {' '.join(f'{x:.1f}' for x in os.getloadavg())}")
     with tempfile.TemporaryDirectory() as tmp:
         tmp = Path(tmp)
-        paths = make_clouds(tmp / "in", args.files, args.points)
-        n = len(paths)
-        print(f"{n} clouds of {args.points} points")
-        times = {"loop": run_loop(tmp / "in", tmp / "loop")}
-        print(f"loop       {times['loop']:8.1f} s  {60 * n / times['loop']:7.1f} files/min", flush=True)
-        for workers in (1, 2):
-            key = f"batch -w {workers}"
-            times[key] = run_batch(tmp / "in", tmp / f"w{workers}", workers)
-            print(f"{key} {times[key]:8.1f} s  {60 * n / times[key]:7.1f} files/min", flush=True)
+        n = len(make_clouds(tmp / "in", args.files, args.points))
+        print(f"{n} clouds of {args.points} points, halves A and B")
+        runs = {"loop": lambda half: run_loop(tmp / "in" / half, tmp / "loop" / half)}
+        for w in (1, 2):
+            runs[f"batch -w {w}"] = lambda half, w=w: run_batch(tmp / "in" / half, tmp / f"w{w}" / half, w)
+        times = dict.fromkeys(runs, 0.0)
+        order = [(key, "A") for key in runs] + [(key, "B") for key in reversed(runs)]
+        for step, (key, half) in enumerate(order):
+            if args.machine_scaling and step == len(runs):
+                pair = run_two_loops([tmp / "in" / h for h in "AB"], [tmp / "pair" / h for h in "AB"])
+                print(f"two loops at once, one per half: {pair:8.1f} s", flush=True)
+            seconds = runs[key](half)
+            times[key] += seconds
+            print(f"{key:<10} {half} {seconds:8.1f} s", flush=True)
+        for key, seconds in times.items():
+            print(f"{key:<10}   {seconds:8.1f} s  {60 * n / seconds:7.1f} files/min")
         overhead = (times["batch -w 1"] - times["loop"]) / n
-        inside = task_seconds(tmp / "w1")
+        inside = sum(task_seconds(tmp / "w1" / half) for half in "AB")
         print(f"--workers 1: {inside:.1f} s in the tasks (loop: {times['loop']:.1f} s), "
               f"{times['batch -w 1'] - inside:.1f} s outside them (start, imports, cluster, scheduling)")
         scaling = times["batch -w 1"] / times["batch -w 2"] / 2
         print(f"overhead per file, --workers 1 vs loop: {overhead:+.3f} s (target <= 0.1 s)")
         print(f"scaling 1 -> 2 workers: {100 * scaling:.0f}% of ideal (target >= 85%)")
         if args.machine_scaling:
-            pair = run_two_loops(tmp / "in", tmp / "pair")
-            print(f"two plain loops at once, {n // 2} files each: {pair:.1f} s; the machine scales to "
-                  f"{100 * times['loop'] / pair / 2:.0f}% of ideal")
+            machine = times["loop"] / pair / 2
+            print(f"two plain loops at once: the machine scales to {100 * machine:.0f}% of ideal")
         same = same_labels(tmp / "loop", tmp / "w1") and same_labels(tmp / "loop", tmp / "w2")
         print(f"labels identical in the three runs: {same}")
     print(f"load average after: {' '.join(f'{x:.1f}' for x in os.getloadavg())}")
