@@ -12,7 +12,7 @@ Writes FILES synthetic clouds of POINTS points (binary PLY with normals) in two 
 - with ``--machine-scaling``, two plain loops at once, one per half: the machine's own ceiling.
 
 in the order loop A, w1 A, w2 A, [two loops], w2 B, w1 B, loop B: the speed of this shared VM
-drifts by 10 % over minutes (the same work timed again), and the mirrored order cancels a
+drifts by 10-20 % over minutes (the same work timed again), and the mirrored order cancels a
 drift that is linear in time, so that each figure is a sum over both halves. Prints files per
 minute, the overhead per file of ``--workers 1`` against the loop (target <= 0.1 s) and the
 scaling from 1 to 2 workers (target >= 85% of ideal), and compares the labels of the runs.
