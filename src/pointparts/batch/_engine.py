@@ -98,8 +98,6 @@ def dask_client(*, client: Any = None, scheduler: str | None = None, workers: in
 def _environment_kept() -> Iterator[None]:
     """Undo what starting a local cluster writes into this process's environment (its workers'
     ``OMP_NUM_THREADS=1``, ``PYTHONHASHSEED``, ...), so that a notebook is left as it was."""
-    import os
-
     saved = dict(os.environ)
     try:
         yield
