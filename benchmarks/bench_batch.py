@@ -4,8 +4,9 @@ Writes FILES synthetic clouds of POINTS points (binary PLY with normals) in two 
 (every shape equally often in each), then times
 
 - loop: :func:`pointparts.batch.decompose_file` on each file in turn, in one process (imports
-  done), with the environment a Dask worker gets (``distributed.nanny.pre-spawn-environ``: one
-  BLAS/OpenMP thread), so that the two differ only by the batch machinery;
+  done), with the environment the batch engine gives its workers
+  (:func:`~pointparts.batch._engine.worker_environment`: one BLAS/OpenMP thread), so that the two
+  differ only by the batch machinery;
 - ``pointparts batch DIR -o OUT --workers 1 --labels -q`` as a command (interpreter start, imports,
   the local cluster's start and stop included);
 - the same with ``--workers 2``;
@@ -37,6 +38,7 @@ import numpy as np
 
 from pointparts import datasets, io
 from pointparts.batch import decompose_file
+from pointparts.batch._engine import worker_environment
 
 SHAPES = ("dumbbell", "snowman", "cross", "table", "quadruped", "l_shape")
 
@@ -55,12 +57,8 @@ def make_clouds(folder: Path, files: int, points: int) -> list[Path]:
 
 
 def _worker_env() -> dict[str, str]:
-    """This environment with what Dask sets in its workers (one BLAS/OpenMP thread)."""
-    import dask
-    import distributed  # noqa: F401  (loads its configuration)
-
-    worker_env = dask.config.get("distributed.nanny.pre-spawn-environ")
-    return dict(os.environ, **{key: str(value) for key, value in worker_env.items()})
+    """This environment with what the batch engine sets in its workers (one BLAS/OpenMP thread)."""
+    return dict(os.environ, **worker_environment())
 
 
 def run_loop(root: Path, out: Path) -> float:

@@ -185,13 +185,16 @@ def _worker_threads():
 
     from pointparts._validation import query_threads
 
-    return query_threads(), dask.config.get("distributed.worker.profile.enabled")
+    return (query_threads(), dask.config.get("distributed.worker.profile.enabled"),
+            os.environ.get("MALLOC_TRIM_THRESHOLD_"))
 
 
 def test_a_worker_queries_on_one_thread_without_the_profiler(client, monkeypatch):
     """Two workers on two cores: each k-d query on one thread (OMP_NUM_THREADS=1, which Dask
-    sets in its workers), and no statistical profiler; outside a worker every core."""
-    assert set(client.run(_worker_threads).values()) == {(1, False)}
+    sets in its workers), no statistical profiler, and glibc's own malloc thresholds (not Dask's
+    MALLOC_TRIM_THRESHOLD_); outside a worker every core."""
+    assert "MALLOC_TRIM_THRESHOLD_" not in os.environ
+    assert set(client.run(_worker_threads).values()) == {(1, False, None)}
     monkeypatch.delenv("OMP_NUM_THREADS", raising=False)
     assert _worker_threads()[0] == -1
     monkeypatch.setenv("OMP_NUM_THREADS", "3")

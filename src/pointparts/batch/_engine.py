@@ -15,7 +15,7 @@ from typing import Any
 
 from ..errors import InvalidInputError, MissingDependencyError
 
-__all__ = ["dask_client", "require_distributed", "worker_name"]
+__all__ = ["dask_client", "require_distributed", "worker_environment", "worker_name"]
 
 log = logging.getLogger("pointparts")
 
@@ -28,6 +28,21 @@ def require_distributed() -> Any:
         msg = 'batch runs need Dask (dask.distributed): pip install "pointparts[batch]"'
         raise MissingDependencyError(msg) from exc
     return distributed
+
+
+def worker_environment() -> dict[str, str]:
+    """What the local cluster's workers get in their environment before they start (one BLAS thread).
+
+    Dask's default (``distributed.nanny.pre-spawn-environ``) less ``MALLOC_TRIM_THRESHOLD_``: that
+    setting hands freed memory back to the system at once, but it also fixes glibc's mmap threshold
+    at 128 KiB, so that each of the method's arrays is a fresh mapping whose pages fault in again
+    (2.5 times the page faults, decompositions about 25% slower; docs/BATCH.md).
+    """
+    require_distributed()
+    import dask
+
+    environ = dask.config.get("distributed.nanny.pre-spawn-environ")
+    return {key: str(value) for key, value in environ.items() if key != "MALLOC_TRIM_THRESHOLD_"}
 
 
 def _cores() -> int:
@@ -83,7 +98,8 @@ def dask_client(*, client: Any = None, scheduler: str | None = None, workers: in
     # with it in turn; a worker is given no more tasks than its one thread runs; its statistical
     # profiler (a stack sample every 10 ms, for the dashboard) is off unless the dashboard is asked for.
     config = {"distributed.scheduler.allowed-failures": 0, "distributed.scheduler.worker-saturation": 1.0,
-              "distributed.worker.profile.enabled": bool(dashboard)}
+              "distributed.worker.profile.enabled": bool(dashboard),
+              "distributed.nanny.pre-spawn-environ": worker_environment()}
     with _quiet_dask(), dask.config.set(config), _environment_kept():
         cluster = distributed.LocalCluster(n_workers=n, threads_per_worker=1, processes=True,
                                            memory_limit=memory_limit, silence_logs=logging.ERROR,
