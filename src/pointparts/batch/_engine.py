@@ -36,7 +36,7 @@ def worker_environment() -> dict[str, str]:
     Dask's default (``distributed.nanny.pre-spawn-environ``) less ``MALLOC_TRIM_THRESHOLD_``: that
     setting hands freed memory back to the system at once, but it also fixes glibc's mmap threshold
     at 128 KiB, so that each of the method's arrays is a fresh mapping whose pages fault in again
-    (2.5 times the page faults, decompositions about 25% slower; docs/BATCH.md).
+    (2.5 times the page faults, decompositions a third slower; docs/BATCH.md).
     """
     require_distributed()
     import dask
