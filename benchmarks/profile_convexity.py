@@ -3,11 +3,14 @@
 Usage::
 
     python benchmarks/profile_convexity.py --sizes 20000,100000,1000000 [--src OTHER/src] [--no-normals]
+        [--wall]
 
 Each size runs in a fresh process (``datasets.quadruped(n, random_state=0)``, exact normals
 given unless ``--no-normals``): one warm-up call on 20,000 points, then ``decompose`` under
 ``cProfile`` with the process's CPU time as its clock (user + system, all threads: on a
-shared machine wall time mostly measures the other sessions); a stage's time is the
+shared machine wall time mostly measures the other sessions), or with ``--wall`` the wall
+clock (on an idle machine: the stages that run on threads shorten the wall time, not the
+CPU time); a stage's time is the
 cumulative time of the function that does it (so a stage includes what it calls; the
 profiler adds a few percent to the Python loops). With
 ``--src`` the same is run on another checkout's ``src`` (the code before a change), in the
@@ -31,7 +34,7 @@ STAGES = [  # (row, function names that do it: the first one found is used)
     ("occupancy grid", ("_occupancy_grid", "occupancy_grid"), ""),
     ("  winding numbers (libigl)", ("_winding_number", "winding_number"), ""),
     ("  shell", ("_shell",), ""),
-    ("distance transforms (all; old: shell and clearance)", ("distance_transform_edt",), ""),
+    ("clearance (distance transform)", ("clearance",), ""),
     ("farthest-point samples", ("_farthest_point_samples", "farthest_point_samples"), ""),
     ("visibility (sphere tracing)", ("_trace",), "minus clearance"),
     ("sample graph + edge distances", ("_knn_graph", "knn_graph"), "plus edges"),  # old: and the cut's
@@ -45,7 +48,7 @@ STAGES = [  # (row, function names that do it: the first one found is used)
 ]
 
 
-def worker(n: int, normals_given: bool) -> None:
+def worker(n: int, normals_given: bool, wall: bool) -> None:
     import cProfile
     import pstats
     import time
@@ -59,12 +62,13 @@ def worker(n: int, normals_given: bool) -> None:
     shape = datasets.quadruped(n, random_state=0)
     normals = shape.normals if normals_given else None
     decompose(shape.points[:20000], None if normals is None else normals[:20000])
-    profile = cProfile.Profile(time.process_time)
-    start = time.process_time()
+    clock = time.perf_counter if wall else time.process_time
+    profile = cProfile.Profile(clock)
+    start = clock()
     profile.enable()
     decompose(shape.points, normals)
     profile.disable()
-    total = time.process_time() - start
+    total = clock() - start
     stats = pstats.Stats(profile).stats
     cum: dict[str, float] = {}
     for (_, _, name), (_, _, _, ct, _) in stats.items():
@@ -91,9 +95,10 @@ def stage_times(cum: dict[str, float]) -> dict[str, float]:
     return out
 
 
-def spawn(src: Path, n: int, normals_given: bool) -> dict:
+def spawn(src: Path, n: int, normals_given: bool, wall: bool) -> dict:
     env = {**os.environ, "PYTHONPATH": str(src)}
     cmd = [sys.executable, __file__, "--worker", str(n)] + ([] if normals_given else ["--no-normals"])
+    cmd += ["--wall"] if wall else []
     out = subprocess.run(cmd, check=True, capture_output=True, text=True, env=env)
     return json.loads(out.stdout.strip().splitlines()[-1])
 
@@ -103,20 +108,23 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--sizes", default="20000,100000,1000000")
     parser.add_argument("--src", type=Path, default=None, help="another checkout's src to compare with")
     parser.add_argument("--no-normals", action="store_true")
+    parser.add_argument("--wall", action="store_true",
+                        help="wall-clock seconds (idle machine: threads shorten wall time, not CPU time)")
     parser.add_argument("--worker", type=int, help=argparse.SUPPRESS)
     args = parser.parse_args(argv)
     if args.worker:
-        worker(args.worker, not args.no_normals)
+        worker(args.worker, not args.no_normals, args.wall)
         return 0
     here = Path(__file__).resolve().parents[1] / "src"
     print("load average before " + ", ".join(f"{x:.2f}" for x in os.getloadavg()))
     for n in [int(s) for s in args.sizes.split(",")]:
-        new = spawn(here, n, not args.no_normals)
-        old = spawn(args.src, n, not args.no_normals) if args.src else None
+        new = spawn(here, n, not args.no_normals, args.wall)
+        old = spawn(args.src, n, not args.no_normals, args.wall) if args.src else None
         t_new = stage_times(new["cum"])
         t_old = stage_times(old["cum"]) if old else {}
         kind = "estimated" if args.no_normals else "given"
-        print(f"\n{n:,} points, normals {kind}; baseline {new['baseline']:.3f} s"
+        print(f"\n{n:,} points, normals {kind}, {'wall' if args.wall else 'CPU'} seconds; "
+              f"baseline {new['baseline']:.3f} s"
               + (f" (old run: {old['baseline']:.3f} s)" if old else ""))
         head = f"{'stage':<50}{'s':>8}{'x base':>8}{'share':>7}"
         print(head + (f"{'old s':>8}{'x base':>8}{'new/old':>8}" if old else ""))

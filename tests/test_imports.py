@@ -7,7 +7,7 @@ import sys
 
 import pointparts
 
-HEAVY = ("numpy", "scipy", "igl", "maxflow", "rich", "plyfile")
+HEAVY = ("numpy", "scipy", "igl", "edt", "maxflow", "rich", "plyfile")
 
 
 def _modules_after(code: str) -> set[str]:

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
+from scipy.spatial import cKDTree
 
 from pointparts import InvalidInputError, datasets, decompose
 from pointparts.evaluation import rand_index_error
@@ -47,3 +48,33 @@ def test_policies_use_and_ignore(animal):
     assert np.array_equal(ignored.labels, decompose(shape.points).labels)
     with pytest.raises(InvalidInputError, match="normals_policy"):
         decompose(shape.points, spoilt, normals_policy="trust")
+
+
+@pytest.mark.parametrize("how", ["oriented", "random", "view"])
+def test_a_large_cloud_is_judged_on_a_subset(monkeypatch, how):
+    """120,000 points: the sign test reads 20,000 of them, with their neighbours among 40,000,
+    and tells oriented normals from random signs and from signs that face a sensor."""
+    import pointparts._decompose as front
+
+    shape = datasets.quadruped(120_000, random_state=1)
+    normals = shape.normals if how == "oriented" else _spoilt(shape, how)
+    read = []
+    monkeypatch.setattr(front, "cKDTree", lambda pts: read.append(len(pts)) or cKDTree(pts))
+    share = front._sign_flips(shape.points, normals)
+    assert read == [40_000]
+    if how == "oriented":
+        assert share < 0.1 * front._MAX_SIGN_FLIPS
+    else:
+        assert share == pytest.approx(0.5, abs=0.01) if how == "random" else share > 2 * front._MAX_SIGN_FLIPS
+
+
+@pytest.mark.slow
+def test_signs_facing_a_sensor_are_found_in_a_million_points():
+    """The share of disagreeing neighbours falls with the density (the silhouette's band thins:
+    0.049, 0.027, 0.016 and 0.009 at 6K, 20K, 60K and 200K points; 0.004, under the threshold,
+    on every one of a million). Read among 50,000 of them, a million points are re-oriented."""
+    import pointparts._decompose as front
+
+    shape = datasets.quadruped(1_000_000, random_state=0)
+    assert front._sign_flips(shape.points, _spoilt(shape, "view")) > 2 * front._MAX_SIGN_FLIPS
+    assert front._sign_flips(shape.points, shape.normals) < 0.1 * front._MAX_SIGN_FLIPS

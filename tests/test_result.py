@@ -64,6 +64,19 @@ def test_relabel_sequential_keeps_the_partition(rng):
     assert first == sorted(first)
 
 
+@pytest.mark.parametrize("labels", [
+    np.array([2, 0, 2, 5, 0, 1], dtype=np.int32),  # node ids: counted in one pass, no sort
+    np.array([9, 9, 1, 0], dtype=np.uint8),
+    np.array([10**9, 3, 10**9, 7]),  # values far above the count: sorted by np.unique
+    np.array([-4, 2, -4, 0]),
+], ids=["int32", "uint8", "sparse", "negative"])
+def test_relabel_sequential_is_first_appearance_order_on_both_paths(labels):
+    first_seen: dict[int, int] = {}
+    expected = [first_seen.setdefault(int(v), len(first_seen)) for v in labels]
+    out = relabel_sequential(labels)
+    assert out.dtype == np.int64 and out.tolist() == expected
+
+
 # ----------------------------------------------------------------------------- PartTree
 
 

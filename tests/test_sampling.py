@@ -31,3 +31,15 @@ def test_random_subset_keeps_everything_when_asked_for_more():
     assert random_subset(pts, 100).tolist() == list(range(7))
     with pytest.raises(InvalidInputError, match="size"):
         random_subset(pts, 0)
+
+
+@pytest.mark.parametrize("ties", [False, True], ids=["distinct x", "repeated x"])
+def test_random_subset_is_the_draw_on_the_points_in_lexicographic_order(ties):
+    """One sort of x stands for the sort of (x, y, z) when no two x are equal; with ties, the full
+    sort: the same indices as drawing on ``np.lexsort`` order either way."""
+    pts = np.random.default_rng(0).normal(size=(5000, 3))
+    if ties:
+        pts[:, 0] = np.round(pts[:, 0], 1)
+    by_position = np.lexsort(pts.T[::-1])
+    expected = np.sort(by_position[np.random.default_rng(3).choice(5000, 300, replace=False)])
+    assert np.array_equal(random_subset(pts, 300, random_state=3), expected)

@@ -31,6 +31,7 @@ from ._validation import (
     check_option,
     check_points,
     check_run,
+    query_threads,
     unit_frame,
 )
 from .convexity.carving import per_point_viewpoints
@@ -45,6 +46,12 @@ NORMALS_POLICIES = ("auto", "use", "orient", "ignore")
 
 _MAX_SIGN_FLIPS = 0.005
 """Given normals are re-oriented when more of their tangent neighbour pairs than this disagree in sign."""
+
+_FLIP_PROBES = 20_000
+"""Points at most whose neighbours tell oriented normals from arbitrary signs (:func:`_sign_flips`)."""
+
+_FLIP_NEIGHBOURS = 50_000
+"""Points at most among which :func:`_sign_flips` looks for those neighbours (a k-d tree of them)."""
 
 log = logging.getLogger(__name__)
 
@@ -305,11 +312,21 @@ def _reoriented(points: np.ndarray, normals: np.ndarray) -> np.ndarray:
 def _sign_flips(points: np.ndarray, normals: np.ndarray, n_neighbors: int = 8) -> float:
     """Share of neighbour pairs on one tangent plane (normals within 37°, the edge within 17° of
     the plane) whose normals point to opposite sides: about 0 for oriented normals, half for
-    random signs, a percent or more for normals facing one viewpoint (along its silhouette)."""
-    dist, idx = cKDTree(points).query(points, k=n_neighbors + 1)
-    dots = np.einsum("ik,ijk->ij", normals, normals[idx[:, 1:]])
-    edge = points[idx[:, 1:]] - points[:, None, :]
-    off_plane = np.abs(np.einsum("ik,ijk->ij", normals, edge)) / np.maximum(dist[:, 1:], 1e-300)
+    random signs, a percent or more for normals facing one viewpoint (along its silhouette).
+
+    A large cloud is read at every k-th point (at most ``_FLIP_PROBES`` of them, each with its
+    neighbours among at most ``_FLIP_NEIGHBOURS`` points, also every j-th), so that the share
+    is taken near the densities the threshold was set at: for signs facing a sensor it falls
+    as the spacing (0.027 at 20K points, 0.016 at 60K, 0.004 over every point of a million).
+    """
+    step = -(-len(points) // _FLIP_NEIGHBOURS)
+    points, normals = points[::step], normals[::step]
+    every = -(-len(points) // _FLIP_PROBES)
+    probe, own = points[::every], normals[::every]
+    dist, idx = cKDTree(points).query(probe, k=n_neighbors + 1, workers=query_threads())
+    dots = np.einsum("ik,ijk->ij", own, normals[idx[:, 1:]])
+    edge = points[idx[:, 1:]] - probe[:, None, :]
+    off_plane = np.abs(np.einsum("ik,ijk->ij", own, edge)) / np.maximum(dist[:, 1:], 1e-300)
     tangent = (np.abs(dots) > 0.8) & (off_plane < 0.3)
     return float(np.count_nonzero((dots < 0) & tangent) / max(np.count_nonzero(tangent), 1))
 

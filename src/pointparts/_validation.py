@@ -155,6 +155,23 @@ def query_threads() -> int:
     return int(value) if value.isdigit() and int(value) > 0 else -1
 
 
+def thread_count() -> int:
+    """:func:`query_threads` as a count (≥ 1): every core this process may run on stands for -1.
+
+    For the loops the method splits over threads itself (lines of sight) and the distance
+    transform; their results do not depend on it.
+    """
+    import os
+
+    threads = query_threads()
+    if threads > 0:
+        return threads
+    try:
+        return len(os.sched_getaffinity(0))
+    except AttributeError:  # not on Linux
+        return os.cpu_count() or 1
+
+
 BOUNDARIES = ("mincut", "argmax")
 """How every method decides the points of a fuzzy band (``boundary=``)."""
 

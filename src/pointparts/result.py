@@ -44,6 +44,14 @@ def relabel_sequential(labels: np.ndarray) -> np.ndarray:
     labels = np.asarray(labels)
     if labels.size == 0:
         return labels.astype(np.int64)
+    if labels.dtype.kind in "iu" and labels.min() >= 0 and labels.max() < 4 * labels.size:
+        # Node ids and the like: the first occurrence of every value in one pass, no sort of n.
+        first = np.full(int(labels.max()) + 1, labels.size, dtype=np.int64)
+        np.minimum.at(first, labels, np.arange(labels.size))
+        present = np.flatnonzero(first < labels.size)
+        rank = np.empty(first.size, dtype=np.int64)
+        rank[present[np.argsort(first[present], kind="stable")]] = np.arange(present.size)
+        return rank[labels]
     _, first, inverse = np.unique(labels, return_index=True, return_inverse=True)
     rank = np.empty(first.size, dtype=np.int64)
     rank[np.argsort(first, kind="stable")] = np.arange(first.size)
@@ -134,13 +142,13 @@ class PartTree:
         (n_points,) int64
             For every point, its ancestor of depth ``min(depth, depth of its leaf)``.
         """
-        node = self.point_node.copy()
+        node = np.arange(self.n_nodes)  # the ancestor of every node at that depth, then of every point
         for _ in range(self.max_depth):
             deep = self.depth[node] > depth
             if not deep.any():
                 break
             node[deep] = self.parent[node[deep]]
-        return node
+        return node[self.point_node]
 
     def labels_at_depth(self, depth: int) -> np.ndarray:
         """Contiguous labels (0..k-1, first appearance order) at hierarchy level ``depth``.

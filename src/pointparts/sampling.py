@@ -141,5 +141,9 @@ def random_subset(points: np.ndarray, size: int,
     if size >= n:
         return np.arange(n)
     rng = check_random_state(random_state)
-    by_position = np.lexsort(np.asarray(points).T[::-1])
+    points = np.asarray(points)
+    by_position = np.argsort(points[:, 0], kind="stable")  # lexicographic when no two x are equal
+    x = points[by_position, 0]
+    if (x[1:] == x[:-1]).any():
+        by_position = np.lexsort(points.T[::-1])
     return np.sort(by_position[rng.choice(n, size, replace=False)])

@@ -2,10 +2,13 @@
 
 from __future__ import annotations
 
+import sys
+
 import numpy as np
 import pytest
+from scipy import ndimage
 
-from pointparts.convexity.inside import occupancy_grid, point_areas, winding_number
+from pointparts.convexity.inside import _clearance_field, occupancy_grid, point_areas, winding_number
 from pointparts.errors import InvalidInputError
 
 
@@ -210,3 +213,21 @@ def test_distinct_points_are_those_of_unique_with_areas_summed():
         got = _distinct_points(points, normals, areas)
         assert np.array_equal(got[0], unique) and np.array_equal(got[1], normals[first])
         assert np.allclose(got[2], np.bincount(inverse.ravel(), weights=areas))
+
+
+@pytest.mark.parametrize("fast", [True, False], ids=["edt", "scipy"])
+def test_clearance_is_the_exact_distance_to_the_nearest_free_cell(monkeypatch, fast):
+    """The clearance of a sphere's grid and of a grid without a free cell, against scipy's EDT,
+    with the ``edt`` package (the fast extra) and without it: the same float32 values."""
+    if fast:
+        pytest.importorskip("edt", reason="the fast extra (edt) is not installed")
+    else:
+        monkeypatch.setitem(sys.modules, "edt", None)  # import edt raises ImportError
+    pts = _fibonacci_sphere(6000)
+    grid = occupancy_grid(pts, pts, resolution=40)
+    expected = ndimage.distance_transform_edt(grid.occupied).astype(np.float32)
+    assert grid.clearance.dtype == np.float32 and np.array_equal(grid.clearance, expected)
+    centre = grid.cells(np.zeros((1, 3)))[0]
+    assert grid.clearance[tuple(centre)] == pytest.approx(1.0 / grid.cell, abs=3.0)  # about the radius
+    full = np.ones((6, 5, 4), dtype=bool)
+    assert np.array_equal(_clearance_field(full), ndimage.distance_transform_edt(full).astype(np.float32))

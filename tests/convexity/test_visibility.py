@@ -97,3 +97,25 @@ def test_farthest_point_samples_are_those_of_the_plain_definition():
         expected.append(int(np.argmax(nearest)))
     got = farthest_point_samples(pts, 300)
     assert np.allclose(np.linalg.norm(pts[got] - pts[expected], axis=1), 0.0)
+
+
+def test_lines_of_sight_are_the_same_on_any_number_of_threads(monkeypatch, rng):
+    """160,000 segments through a grid with free blocks, walked on one thread and split over
+    three: the same answer for every segment."""
+    import pointparts.convexity.visibility as visibility
+
+    occ = np.ones((20, 20, 20), dtype=bool)
+    for _ in range(10):
+        x, y, z = rng.integers(0, 17, 3)
+        occ[x:x + 4, y:y + 4, z:z + 4] = False
+    grid = OccupancyGrid(origin=np.zeros(3), cell=1.0, occupied=occ, shell=occ, closed=True, ambiguity=0.0)
+    a, b = rng.uniform(0, 19, (2, 160_000, 3))
+    chunks = []
+    walk = visibility._trace_chunk
+    monkeypatch.setattr(visibility, "_trace_chunk", lambda *args: chunks.append(len(args[2])) or walk(*args))
+    monkeypatch.setenv("OMP_NUM_THREADS", "1")
+    one = segment_visibility(grid, a, b)
+    monkeypatch.setenv("OMP_NUM_THREADS", "3")
+    three = segment_visibility(grid, a, b)
+    assert chunks == [160_000, 53_334, 53_333, 53_333]
+    assert np.array_equal(one, three) and 0.2 < one.mean() < 0.9

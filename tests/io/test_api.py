@@ -137,6 +137,14 @@ def test_labels_round_trip(tmp_path, suffix):
         assert p.read_text() == "3\n0\n2\n"
 
 
+def test_labels_text_of_any_integers(tmp_path):
+    """Part labels (small, non-negative) and any other integers: one decimal per line."""
+    for labels in (np.array([0, 65535, 7]), np.array([65536, -3, 0]), np.zeros(0, dtype=np.int64)):
+        p = tmp_path / "l.txt"
+        write_labels(p, labels, overwrite=True)
+        assert p.read_text() == "".join(f"{v}\n" for v in labels.tolist())
+
+
 def test_tree_json_round_trip(tmp_path):
     res = make_result()
     p = tmp_path / "t.json"

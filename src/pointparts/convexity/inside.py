@@ -28,6 +28,7 @@ from .._validation import (
     check_points,
     check_random_state,
     query_threads,
+    thread_count,
 )
 from ..sampling import random_subset
 
@@ -195,7 +196,7 @@ class OccupancyGrid:
     @cached_property
     def clearance(self) -> np.ndarray:
         """(nx, ny, nz) float32: distance, in cells, from every cell to the nearest free cell (0 if free)."""
-        return ndimage.distance_transform_edt(self.occupied).astype(np.float32)
+        return _clearance_field(self.occupied)
 
     @property
     def inside(self) -> np.ndarray:
@@ -245,9 +246,28 @@ class OccupancyGrid:
         return self.occupied[i[:, 0], i[:, 1], i[:, 2]] & on_grid
 
 
+def _clearance_field(occupied: np.ndarray) -> np.ndarray:
+    """Exact Euclidean distance, in cells, from every cell of ``occupied`` (3-D bool) to the nearest
+    free cell, as float32 (0 on free cells).
+
+    The ``edt`` package (the ``fast`` extra: seung-lab's exact, multi-threaded transform) is
+    four times faster than scipy's on one thread on a 128³ grid (0.2 against 0.85 s); both are
+    exact, so the values are the same (the squares are integers and float32 rounds the root
+    once either way; ``tests/convexity/test_inside.py`` compares them). Without a free cell
+    there is no distance to take: scipy's convention then applies.
+    """
+    try:
+        import edt
+    except ImportError:
+        edt = None
+    if edt is None or occupied.all():
+        return ndimage.distance_transform_edt(occupied).astype(np.float32)
+    return edt.edt(np.ascontiguousarray(occupied), parallel=thread_count())
+
+
 def occupancy_grid(points: np.ndarray, normals: np.ndarray, *, resolution: int = 128,
                    spacing_factor: float = 1.0, shell_width: int = 1, hole_factor: float = 2.0,
-                   samples_per_region: int = 48, max_winding_points: int = 50_000,
+                   samples_per_region: int = 48, max_winding_points: int = 20_000,
                    random_state: int | np.random.Generator | None = 0) -> OccupancyGrid:
     """Occupancy grid of an oriented cloud, refined near the surface by a shell of cells.
 
@@ -269,7 +289,7 @@ def occupancy_grid(points: np.ndarray, normals: np.ndarray, *, resolution: int =
         area per sample), so it closes the holes of a random sampling (a few spacings wide).
     samples_per_region : int, default=48
         Winding numbers evaluated per region of free space.
-    max_winding_points : int, default=50000
+    max_winding_points : int, default=20000
         Larger clouds evaluate winding numbers on a random subset of this many points (each
         standing for a larger area); the shell is built from every point.
     random_state : int, Generator or None, default=0
@@ -313,7 +333,7 @@ def occupancy_grid(points: np.ndarray, normals: np.ndarray, *, resolution: int =
 
 def _occupancy_grid(points: np.ndarray, normals: np.ndarray, *, resolution: int = 128,
                     spacing_factor: float = 1.0, shell_width: int = 1, hole_factor: float = 2.0,
-                    samples_per_region: int = 48, max_winding_points: int = 50_000,
+                    samples_per_region: int = 48, max_winding_points: int = 20_000,
                     rng: np.random.Generator) -> OccupancyGrid:
     """:func:`occupancy_grid` of valid arrays (the pipeline's entry: no checks, no copies)."""
     # Winding numbers from a subset of a large cloud: the sum over the surface barely changes.

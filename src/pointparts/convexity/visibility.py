@@ -9,10 +9,12 @@ jumps many cells, and a pair leaves the active set as soon as it reaches a free 
 
 from __future__ import annotations
 
+from concurrent.futures import ThreadPoolExecutor
+
 import numpy as np
 from scipy.spatial import cKDTree
 
-from .._validation import check_float, check_int, check_points
+from .._validation import check_float, check_int, check_points, thread_count
 from ..errors import InvalidInputError
 from .inside import OccupancyGrid
 
@@ -20,6 +22,9 @@ _SQRT3 = 3.0**0.5
 
 _FULL_PASSES = 32
 """Farthest-point steps that update every point before the k-d tree balls take over."""
+
+_MIN_SEGMENTS_PER_THREAD = 50_000
+"""Fewer segments than this per thread are walked on one thread (a thread's start costs more)."""
 
 __all__ = ["farthest_point_samples", "segment_visibility", "visibility_matrix"]
 
@@ -88,15 +93,33 @@ def _farthest_point_samples(points: np.ndarray, n_samples: int) -> np.ndarray:
 
 
 def _trace(grid: OccupancyGrid, start: np.ndarray, delta: np.ndarray, step: float) -> np.ndarray:
-    """Whether the segments start + t·delta (cell units, t in [0, 1]) stay in occupied cells.
+    """Whether the segments start + t·delta (m, 3; cell units, t in [0, 1]) stay in occupied cells.
 
     Sphere tracing on the clearance field: from a cell of clearance c (distance to the nearest
     free cell) the walk jumps c - √3 cells at once (every cell it skips is occupied), and at
-    least ``step`` cells. All segments advance together; finished ones are dropped from the
-    arrays once they are half of them (until then they walk on, ignored).
+    least ``step`` cells. Every segment is walked on its own, so the segments are split over
+    threads (:func:`~pointparts._validation.thread_count`; numpy releases the lock in its
+    loops): the same result on any number of them.
     """
     clearance = grid.clearance.ravel()
     shape = grid.occupied.shape
+    threads = min(thread_count(), len(start) // _MIN_SEGMENTS_PER_THREAD)
+    if threads <= 1:
+        return _trace_chunk(clearance, shape, start, delta, step)
+    ok = np.empty(len(start), dtype=bool)
+    with ThreadPoolExecutor(threads) as pool:  # every threads-th segment, so that the work is even
+        parts = pool.map(lambda k: _trace_chunk(clearance, shape, start[k::threads], delta[k::threads], step),
+                         range(threads))
+        for k, part in enumerate(parts):
+            ok[k::threads] = part
+    return ok
+
+
+def _trace_chunk(clearance: np.ndarray, shape: tuple[int, ...], start: np.ndarray, delta: np.ndarray,
+                 step: float) -> np.ndarray:
+    """:func:`_trace` on one thread, ``clearance`` flattened: all segments advance together, and
+    finished ones are dropped from the arrays once they are half of them (until then they walk
+    on, ignored)."""
     index_type = np.int32 if clearance.size < 2**31 else np.int64
     m = len(start)
     ok = np.zeros(m, dtype=bool)

@@ -160,7 +160,12 @@ def _labels_bytes(path: Path, labels: np.ndarray) -> bytes:
         buf = io.BytesIO()
         np.save(buf, labels.astype(np.int64), allow_pickle=False)
         return buf.getvalue()
-    return "".join(f"{v}\n" for v in labels.tolist()).encode()
+    if not labels.size:
+        return b""
+    if labels.min() >= 0 and labels.max() < 65536:  # part labels: each value's line made once
+        lines = [f"{v}\n" for v in range(int(labels.max()) + 1)]
+        return "".join(map(lines.__getitem__, labels.tolist())).encode()
+    return ("\n".join(map(str, labels.tolist())) + "\n").encode()
 
 
 def write_labels(path: str | os.PathLike, labels: Any, *, overwrite: bool = False) -> None:
