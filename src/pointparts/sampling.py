@@ -141,9 +141,16 @@ def random_subset(points: np.ndarray, size: int,
     if size >= n:
         return np.arange(n)
     rng = check_random_state(random_state)
-    points = np.asarray(points)
-    by_position = np.argsort(points[:, 0], kind="stable")  # lexicographic when no two x are equal
-    x = points[by_position, 0]
-    if (x[1:] == x[:-1]).any():
-        by_position = np.lexsort(points.T[::-1])
+    by_position = _lexicographic_order(np.asarray(points))
     return np.sort(by_position[rng.choice(n, size, replace=False)])
+
+
+def _lexicographic_order(points: np.ndarray) -> np.ndarray:
+    """Indices (n,) that sort the rows of ``points`` (n, 3) by x, then y, then z, as
+    ``np.lexsort(points.T[::-1])`` does: one stable sort of x when no two x are equal (the usual
+    case), the full sort otherwise."""
+    order = np.argsort(points[:, 0], kind="stable")
+    x = points[order, 0]
+    if (x[1:] == x[:-1]).any():
+        order = np.lexsort(points.T[::-1])
+    return order

@@ -30,7 +30,7 @@ from .._validation import (
     query_threads,
     thread_count,
 )
-from ..sampling import random_subset
+from ..sampling import _lexicographic_order, random_subset
 
 __all__ = ["OccupancyGrid", "occupancy_grid", "point_areas", "winding_number"]
 
@@ -156,7 +156,7 @@ def _distinct_points(points: np.ndarray, normals: np.ndarray,
     same order, the first of each group), without its slow row-wise sort when no two points
     coincide, which is the usual case.
     """
-    order = np.lexsort(points.T[::-1])
+    order = _lexicographic_order(points)
     ordered = points[order]
     if not (ordered[1:] == ordered[:-1]).all(axis=1).any():
         return ordered, np.ascontiguousarray(normals[order]), np.ascontiguousarray(areas[order])
