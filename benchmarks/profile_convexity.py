@@ -39,9 +39,11 @@ STAGES = [  # (row, function names that do it: the first one found is used)
     ("visibility (sphere tracing)", ("_trace",), "minus clearance"),
     ("sample graph + edge distances", ("_knn_graph", "knn_graph"), "plus edges"),  # old: and the cut's
     ("geodesics (all pairs, samples)", ("geodesic_distances",), ""),
-    ("spectral over-segmentation", ("over_segment",), ""),
+    ("spectral embedding (+ k-means, old)", ("spectral_embedding", "over_segment"), ""),
+    ("k-means runs", ("kmeans_pieces",), ""),
     ("thickness (inner radius)", ("inner_radius",), ""),
-    ("merges", ("merge_pieces",), ""),
+    ("merges (every run)", ("merge_pieces",), ""),
+    ("medoid of the runs", ("_medoid",), ""),
     ("labels of every point", ("_label_points",), "minus cut"),
     ("boundary cut", ("_cut_boundaries",), ""),
     ("expansion to every point", ("carried_to",), ""),

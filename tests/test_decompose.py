@@ -20,14 +20,13 @@ MAX_RI_ERROR = 0.05
 
 # Shapes a method does not yet recover within MAX_RI_ERROR (see the closing note of issue 2):
 # fuzzy: box-like parts joined to a thin slab, the quadruped's legs and the cross (one extra
-# part on the ball) with estimated normals; convexity: the table with its exact (facet) normals
-# and the quadruped with estimated normals. The table with estimated normals was recovered
-# (RI error 0.027, 5 parts) until the front's unit frame was applied once instead of twice
-# (issue 10): a change of the coordinates by ~1e-16 gives 6 parts (0.051), so its merge
-# criterion sits at a tie there; re-normalising the points once more gives back the 5 parts.
+# part on the ball) with estimated normals; convexity: the table with its exact (facet) normals.
+# The convexity table with estimated normals sat at a tie of its merge criterion (a change of
+# the coordinates by ~1e-16 gave 6 parts instead of 5, issue 10) until the medoid of nine
+# k-means runs replaced the single run.
 KNOWN_MISSES = {
     "fuzzy": {("table", True), ("table", False), ("quadruped", False), ("cross", False)},
-    "convexity": {("table", True), ("table", False)},
+    "convexity": {("table", True)},
 }
 
 

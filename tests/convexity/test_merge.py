@@ -10,6 +10,8 @@ from scipy.sparse import csr_array
 
 from pointparts import ConvexityOptions, PartDecomposer, datasets, decompose
 from pointparts.convexity import MergeRule, convexity_decomposition, merge_pieces, over_segment
+from pointparts.convexity._pipeline import _medoid
+from pointparts.convexity.merge import sample_parts
 from pointparts.errors import InvalidInputError, NotClosedError, PointpartsWarning
 from pointparts.evaluation import rand_index_error
 
@@ -26,6 +28,26 @@ def test_over_segment_follows_visibility_blocks():
     dist = np.abs(np.subtract.outer(np.arange(18.0), np.arange(18.0)))
     pieces = over_segment(vis, dist, _chain(18), n_pieces=3)
     assert rand_index_error(pieces, np.repeat([0, 1, 2], 6)) == 0.0
+
+
+def test_sample_parts_undoes_the_last_merges():
+    pieces = np.array([0, 0, 1, 2, 3])
+    merges = np.array([[1, 2], [0, 4], [3, 5]])  # clusters 4 = {1, 2}, 5 = {0, 1, 2}, 6 = all
+    assert sample_parts(pieces, merges, 4).tolist() == [0, 0, 1, 2, 3]
+    assert sample_parts(pieces, merges, 3).tolist() == [0, 0, 1, 1, 2]
+    assert sample_parts(pieces, merges, 2).tolist() == [0, 0, 0, 0, 1]
+    assert sample_parts(pieces, merges, 1).tolist() == [0, 0, 0, 0, 0]
+
+
+def test_medoid_is_the_labelling_nearest_the_others_in_rand_index():
+    # Two labellings agree, one splits across them: the medoid is one of the two.
+    runs = [np.array([0, 0, 1, 1]), np.array([0, 1, 0, 1]), np.array([1, 1, 0, 0])]
+    assert _medoid(runs) in (0, 2)
+    rng = np.random.default_rng(4)
+    for _ in range(5):
+        runs = [rng.integers(0, int(rng.integers(2, 6)), 200) for _ in range(7)]
+        spread = [sum(rand_index_error(a, b) for b in runs) for a in runs]
+        assert _medoid(runs) == int(np.argmin(spread))
 
 
 def test_merge_stops_at_a_concave_crease_even_when_convex():
@@ -129,6 +151,18 @@ def test_exact_part_count_and_tree_contract(dumbbell):
     table = np.zeros((2, 3), int)
     np.add.at(table, (result.labels, finer.labels), 1)
     assert ((table > 20).sum(axis=0) == 1).all()
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("name", ["quadruped", "table"])
+def test_parts_barely_move_with_the_seed(name):
+    # One k-means start decided the pieces: the quadruped's parts moved by 0.041 and the
+    # table's by 0.133 (Rand Index error against seed 0); the medoid of nine runs, 0.005 / 0.058.
+    shape = datasets.make_shape(name, n_points=8000, random_state=0)
+    runs = [convexity_decomposition(shape.points, shape.normals, random_state=seed, **FAST).labels
+            for seed in range(5)]
+    moved = np.mean([rand_index_error(runs[0], other) for other in runs[1:]])
+    assert moved < (0.02 if name == "quadruped" else 0.08)
 
 
 @pytest.mark.slow

@@ -9,7 +9,9 @@ clouds). The method:
    (:mod:`pointparts.convexity.carving`);
 2. farthest-point samples and their visibility matrix (:mod:`pointparts.convexity.visibility`);
 3. an over-segmentation of the samples by spectral clustering of visibility times a kernel of
-   the paper's geodesic-plus-angular distance (:func:`over_segment`);
+   the paper's geodesic-plus-angular distance (:func:`over_segment`), its k-means run
+   ``n_runs`` times and every run merged (step 4), keeping the run whose parts agree most
+   with the others';
 4. greedy merging of adjacent pieces, best first, while the union stays weakly convex (visible
    pairs ≥ τ), no concave crease separates them (mean angular distance along their boundary
    ≤ κ) and they are about as thick (inner radius within a factor of 2)

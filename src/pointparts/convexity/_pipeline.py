@@ -40,7 +40,17 @@ from .carving import (
     plate_grid,
 )
 from .inside import OccupancyGrid, _occupancy_grid
-from .merge import MergeRule, MergeTree, limit_depth, members, merge_pieces, over_segment, tree_from_merges
+from .merge import (
+    MergeRule,
+    MergeTree,
+    kmeans_pieces,
+    limit_depth,
+    members,
+    merge_pieces,
+    sample_parts,
+    spectral_embedding,
+    tree_from_merges,
+)
 from .visibility import _farthest_point_samples, _visibility_matrix
 
 __all__ = ["ConvexityOptions", "convexity_decomposition"]
@@ -78,6 +88,8 @@ class ConvexityOptions(MethodOptions):
     n_samples: int = option(1000, Interval(int, 10), "farthest-point samples whose visibility is computed")
     resolution: int = option(128, Interval(int, 4), "cells along the longest side of the occupancy grid")
     n_pieces: int = option(24, Interval(int, 1), "pieces of the over-segmentation (at least n_parts + 4)")
+    n_runs: int = option(9, Interval(int, 1), "k-means runs of the over-segmentation, each merged; the run "
+                         "whose parts agree most with the others' is kept")
     tau: float = option(0.9, Interval(float, 0.0, 1.0), "weak-convexity threshold of a merge (visible pairs)",
                         symbol="τ")
     kappa: float = option(0.2, Interval(float, 0.0),
@@ -303,22 +315,52 @@ def _pieces_and_merges(samples: _Samples, grid: OccupancyGrid, options: Convexit
                        rng: np.random.Generator, plate: bool = False) -> tuple[np.ndarray, MergeTree, int]:
     """Over-segment the samples and merge the pieces; return pieces, merge tree and the part count.
 
+    The over-segmentation's k-means is run ``n_runs`` times on one spectral embedding and every
+    run merged; the run kept is the medoid, the one whose parts (at its own count) are nearest
+    to the others' in Rand Index, so that one unlucky k-means start does not decide the parts.
     A plate has one side: no crease-free merge (which joins the two sides of a wall) applies.
     """
     s = len(samples.index)
     n_pieces = min(max(options.n_pieces, (n_parts or 0) + 4), s)
-    pieces = over_segment(samples.visibility, samples.distances, samples.graph, n_pieces=n_pieces,
-                          sigma=options.sigma, random_state=rng)
-    p = int(pieces.max()) + 1
+    vectors = spectral_embedding(samples.visibility, samples.distances, n_pieces=n_pieces,
+                                 sigma=options.sigma)
     radius = None if options.thickness_ratio is None else grid.inner_radius(samples.points, samples.normals)
     rule = replace(options.merge_rule, crease_free=0.0) if plate else options.merge_rule
-    merge = merge_pieces(pieces, samples.visibility, samples.graph, samples.crease, rule, radius=radius)
+    visible = samples.visibility.astype(np.float64)  # once for every run's tables
+    runs, parts = [], []
+    for seed in rng.integers(2**31 - 1, size=options.n_runs):
+        pieces = kmeans_pieces(vectors, samples.graph, seed=int(seed))
+        merge = merge_pieces(pieces, visible, samples.graph, samples.crease, rule, radius=radius)
+        p = int(pieces.max()) + 1
+        runs.append((pieces, merge))
+        parts.append(sample_parts(pieces, merge.merges, min(merge.n_auto if n_parts is None else n_parts, p)))
+    pieces, merge = runs[_medoid(parts)]
+    p = int(pieces.max()) + 1
     k = merge.n_auto if n_parts is None else n_parts
     if k > p:
         warnings.warn(f"n_parts={k} cannot be reached: the over-segmentation has {p} pieces",
                       PointpartsWarning, stacklevel=4)
         k = p
     return pieces, merge, k
+
+
+def _medoid(labelings: list[np.ndarray]) -> int:
+    """Index of the labelling (each (s,), 0..k-1) that disagrees least with the others.
+
+    Disagreement is the number of ordered pairs of distinct samples together in one labelling
+    and apart in the other (s(s - 1) times the Rand Index error), from the part sizes of the
+    two and of their overlap: a few bincounts, where the library's metric builds a sparse
+    table per pair.
+    """
+    same = [float((np.bincount(a).astype(np.float64) ** 2).sum()) for a in labelings]
+    spread = np.zeros(len(labelings))
+    for i, a in enumerate(labelings):
+        for j in range(i + 1, len(labelings)):
+            b = labelings[j]
+            both = np.bincount(a * (int(b.max()) + 1) + b).astype(np.float64)
+            apart = same[i] + same[j] - 2.0 * float((both**2).sum())
+            spread[[i, j]] += apart
+    return int(np.argmin(spread))
 
 
 def _part_tree(merge: MergeTree, p: int, k: int,

@@ -27,7 +27,8 @@ from .._validation import (
 from ..errors import InvalidInputError
 from ..result import relabel_sequential
 
-__all__ = ["MergeRule", "MergeTree", "merge_pieces", "over_segment"]
+__all__ = ["MergeRule", "MergeTree", "kmeans_pieces", "merge_pieces", "over_segment", "sample_parts",
+           "spectral_embedding"]
 
 log = logging.getLogger(__name__)
 
@@ -72,6 +73,17 @@ def over_segment(visibility: np.ndarray, distances: np.ndarray, graph: csr_array
     n_pieces = check_int(n_pieces, name="n_pieces", minimum=1)
     sigma = check_float(sigma, name="sigma", low=1e-9)
     rng = check_random_state(random_state)
+    vectors = spectral_embedding(visibility, distances, n_pieces=n_pieces, sigma=sigma)
+    return kmeans_pieces(vectors, graph, seed=int(rng.integers(2**31 - 1)))
+
+
+def spectral_embedding(visibility: np.ndarray, distances: np.ndarray, *, n_pieces: int = 24,
+                       sigma: float = 0.5) -> np.ndarray:
+    """(s, k) unit rows: the leading eigenvectors of the normalised affinity of :func:`over_segment`.
+
+    ``k = min(n_pieces, s)``. Deterministic (a fixed start vector), so several k-means runs
+    can share it.
+    """
     s = len(visibility)
     k = min(n_pieces, s)
     finite = np.isfinite(distances)
@@ -85,9 +97,12 @@ def over_segment(visibility: np.ndarray, distances: np.ndarray, graph: csr_array
         _, vectors = eigsh(norm, k=k, which="LA", v0=np.ones(s) / np.sqrt(s), tol=1e-6)
     else:
         vectors = np.linalg.eigh(norm)[1][:, s - k:]
-    vectors = vectors / np.maximum(np.linalg.norm(vectors, axis=1, keepdims=True), 1e-12)
-    seed = int(rng.integers(2**31 - 1))
-    _, labels = kmeans2(vectors, k, minit="++", seed=seed)
+    return vectors / np.maximum(np.linalg.norm(vectors, axis=1, keepdims=True), 1e-12)
+
+
+def kmeans_pieces(vectors: np.ndarray, graph: csr_array, *, seed: int) -> np.ndarray:
+    """(s,) pieces 0..p-1: k-means (k-means++ start, ``seed``) of the (s, k) embedding, split connected."""
+    _, labels = kmeans2(vectors, vectors.shape[1], minit="++", seed=seed)
     return _connected_pieces(labels, graph)
 
 
@@ -201,7 +216,7 @@ class _MergeState:
         if log_radius is not None:
             self.log_radius[:p] = log_radius @ onehot
         self.vis = np.zeros((total, total))
-        self.vis[:p, :p] = onehot.T @ visibility.astype(np.float64) @ onehot
+        self.vis[:p, :p] = onehot.T @ (np.asarray(visibility, dtype=np.float64) @ onehot)
         coo = csr_array(graph).tocoo()
         ang = np.asarray(csr_array(crease)[coo.row, coo.col]).ravel()
         a, b = pieces[coo.row], pieces[coo.col]
@@ -277,7 +292,7 @@ def merge_pieces(pieces: np.ndarray, visibility: np.ndarray, graph: csr_array, c
     ----------
     pieces : (s,) int64
         Piece of every sample, 0..p-1.
-    visibility : (s, s) bool
+    visibility : (s, s) bool, or float64 of 0 and 1
     graph : (s, s) csr_array
         Undirected neighbourhood graph of the samples.
     crease : (s, s) csr_array
@@ -380,9 +395,13 @@ def members(cluster: int, merges: np.ndarray, n_pieces: int) -> list[int]:
     return out
 
 
-
-
-
-
-
-
+def sample_parts(pieces: np.ndarray, merges: np.ndarray, n_parts: int) -> np.ndarray:
+    """(s,) part of every sample after the first ``p - n_parts`` merges (p pieces), 0..n_parts-1."""
+    p = int(pieces.max()) + 1
+    root = np.arange(2 * p - 1)
+    for t, (i, j) in enumerate(merges[:p - n_parts]):
+        root[[i, j]] = p + t
+    for t in range(p - n_parts - 1, -1, -1):  # a cluster merged later points further up
+        made = p + t
+        root[root == made] = root[made]
+    return relabel_sequential(root[:p][pieces])
