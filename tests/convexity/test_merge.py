@@ -11,9 +11,10 @@ from scipy.sparse import csr_array
 from pointparts import ConvexityOptions, PartDecomposer, datasets, decompose
 from pointparts.convexity import MergeRule, convexity_decomposition, merge_pieces, over_segment
 from pointparts.convexity._pipeline import _medoid
-from pointparts.convexity.merge import sample_parts
+from pointparts.convexity.merge import MergeTree, piece_leaves, tree_from_merges
 from pointparts.errors import InvalidInputError, NotClosedError, PointpartsWarning
 from pointparts.evaluation import rand_index_error
+from pointparts.result import relabel_sequential
 
 FAST = dict(n_samples=500, resolution=64)
 
@@ -30,13 +31,19 @@ def test_over_segment_follows_visibility_blocks():
     assert rand_index_error(pieces, np.repeat([0, 1, 2], 6)) == 0.0
 
 
-def test_sample_parts_undoes_the_last_merges():
+def test_piece_leaves_undo_the_last_merges():
     pieces = np.array([0, 0, 1, 2, 3])
     merges = np.array([[1, 2], [0, 4], [3, 5]])  # clusters 4 = {1, 2}, 5 = {0, 1, 2}, 6 = all
-    assert sample_parts(pieces, merges, 4).tolist() == [0, 0, 1, 2, 3]
-    assert sample_parts(pieces, merges, 3).tolist() == [0, 0, 1, 1, 2]
-    assert sample_parts(pieces, merges, 2).tolist() == [0, 0, 0, 0, 1]
-    assert sample_parts(pieces, merges, 1).tolist() == [0, 0, 0, 0, 0]
+    tree = MergeTree(merges=merges, convexity=np.ones(7), crease=np.zeros(3), n_auto=1)
+
+    def parts(k):
+        parent, _, cluster = tree_from_merges(tree, 4, k)
+        return relabel_sequential(piece_leaves(merges, 4, parent, cluster)[pieces]).tolist()
+
+    assert parts(4) == [0, 0, 1, 2, 3]
+    assert parts(3) == [0, 0, 1, 1, 2]
+    assert parts(2) == [0, 0, 0, 0, 1]
+    assert parts(1) == [0, 0, 0, 0, 0]
 
 
 def test_medoid_is_the_labelling_nearest_the_others_in_rand_index():

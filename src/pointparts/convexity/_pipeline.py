@@ -47,7 +47,7 @@ from .merge import (
     limit_depth,
     members,
     merge_pieces,
-    sample_parts,
+    piece_leaves,
     spectral_embedding,
     tree_from_merges,
 )
@@ -332,8 +332,9 @@ def _pieces_and_merges(samples: _Samples, grid: OccupancyGrid, options: Convexit
         pieces = kmeans_pieces(vectors, samples.graph, seed=int(seed))
         merge = merge_pieces(pieces, visible, samples.graph, samples.crease, rule, radius=radius)
         p = int(pieces.max()) + 1
+        parent, _, cluster = tree_from_merges(merge, p, min(merge.n_auto if n_parts is None else n_parts, p))
         runs.append((pieces, merge))
-        parts.append(sample_parts(pieces, merge.merges, min(merge.n_auto if n_parts is None else n_parts, p)))
+        parts.append(piece_leaves(merge.merges, p, parent, cluster)[pieces])
     pieces, merge = runs[_medoid(parts)]
     p = int(pieces.max()) + 1
     k = merge.n_auto if n_parts is None else n_parts
@@ -345,7 +346,7 @@ def _pieces_and_merges(samples: _Samples, grid: OccupancyGrid, options: Convexit
 
 
 def _medoid(labelings: list[np.ndarray]) -> int:
-    """Index of the labelling (each (s,), 0..k-1) that disagrees least with the others.
+    """Index of the labelling (each (s,), non-negative integers) that disagrees least with the others.
 
     Disagreement is the number of ordered pairs of distinct samples together in one labelling
     and apart in the other (s(s - 1) times the Rand Index error), from the part sizes of the
@@ -379,10 +380,7 @@ def _label_points(points: np.ndarray, normals: np.ndarray, samples: _Samples, pi
     parent, depth, cluster = tree_nodes
     p = int(pieces.max()) + 1
     leaves = np.flatnonzero(~np.isin(np.arange(len(parent)), parent))
-    piece_leaf = np.zeros(p, dtype=np.int64)
-    for leaf in leaves:
-        piece_leaf[members(int(cluster[leaf]), merge.merges, p)] = leaf
-    sample_node = piece_leaf[pieces]
+    sample_node = piece_leaves(merge.merges, p, parent, cluster)[pieces]
 
     n, s = len(points), len(samples.index)
     kd = cKDTree(points)

@@ -27,7 +27,7 @@ from .._validation import (
 from ..errors import InvalidInputError
 from ..result import relabel_sequential
 
-__all__ = ["MergeRule", "MergeTree", "kmeans_pieces", "merge_pieces", "over_segment", "sample_parts",
+__all__ = ["MergeRule", "MergeTree", "kmeans_pieces", "merge_pieces", "over_segment", "piece_leaves",
            "spectral_embedding"]
 
 log = logging.getLogger(__name__)
@@ -395,13 +395,9 @@ def members(cluster: int, merges: np.ndarray, n_pieces: int) -> list[int]:
     return out
 
 
-def sample_parts(pieces: np.ndarray, merges: np.ndarray, n_parts: int) -> np.ndarray:
-    """(s,) part of every sample after the first ``p - n_parts`` merges (p pieces), 0..n_parts-1."""
-    p = int(pieces.max()) + 1
-    root = np.arange(2 * p - 1)
-    for t, (i, j) in enumerate(merges[:p - n_parts]):
-        root[[i, j]] = p + t
-    for t in range(p - n_parts - 1, -1, -1):  # a cluster merged later points further up
-        made = p + t
-        root[root == made] = root[made]
-    return relabel_sequential(root[:p][pieces])
+def piece_leaves(merges: np.ndarray, n_pieces: int, parent: np.ndarray, cluster: np.ndarray) -> np.ndarray:
+    """(p,) int64: the leaf of the part tree (``parent``, ``cluster`` of its nodes) every piece lies under."""
+    leaf_of = np.zeros(n_pieces, dtype=np.int64)
+    for leaf in np.flatnonzero(~np.isin(np.arange(len(parent)), parent)):
+        leaf_of[members(int(cluster[leaf]), merges, n_pieces)] = leaf
+    return leaf_of
