@@ -2,14 +2,16 @@
 
     PYTHONPATH=src python benchmarks/cv_settings.py PSB_FOLDER WORK_DIR \
         --setting "default:" --setting "free01:--set convexity.crease_free=0.01" \
-        [--setting "before@OLD/src:"] [--seeds 0 1 2] [--points 20000] [--parts auto bymodel] [--workers 2]
+        [--setting "before@OLD/src:"] [--seeds 0 1 2] [--points 20000] [--extra-points 10000 50000]
+        [--parts auto bymodel] [--workers 2]
 
 Every setting (a name, optionally ``@`` the ``src`` folder of another version of the code, and
 the ``pointparts benchmark`` arguments it adds) is run once per seed
 (the seed draws the sample of every mesh and seeds the method) and part-count mode, into
 ``WORK_DIR/<setting>/s<seed>-<parts>-<points>/`` (a run already there is reused, so an
-interrupted study resumes). The per-model Rand Index errors of all seeds are pooled, a model
-and seed counting as one case, and :func:`pointparts.evaluation.cv.category_cv` chooses the
+interrupted study resumes); ``--extra-points`` adds runs at other densities, at the first seed.
+The per-model Rand Index errors of all runs are pooled, a model, seed and density counting as
+one case, and :func:`pointparts.evaluation.cv.category_cv` chooses the
 setting per held-out category. Prints, for every mode, each setting's full-set mean (the mean
 of category means) per seed and pooled, then the fold mean and which setting each fold chose.
 A setting counts as better when the fold mean says so, not the full-set mean alone.
@@ -59,6 +61,8 @@ def main() -> None:
     parser.add_argument("--setting", action="append", required=True, metavar="NAME:ARGS")
     parser.add_argument("--seeds", type=int, nargs="+", default=[0, 1, 2])
     parser.add_argument("--points", type=int, default=20000)
+    parser.add_argument("--extra-points", type=int, nargs="*", default=[],
+                        help="other densities, run at the first seed")
     parser.add_argument("--parts", nargs="+", default=["auto", "bymodel"])
     parser.add_argument("--workers", type=int, default=2)
     opts = parser.parse_args()
@@ -67,23 +71,24 @@ def main() -> None:
         label, _, args = text.partition(":")
         name, _, src = label.partition("@")
         settings[name] = (shlex.split(args), src or None)
-    print(f"psb-dev cross-validation: {opts.points} points, seeds {opts.seeds}; {os.uname().machine},"
-          f" {os.cpu_count()} cores")
+    cases = [(seed, opts.points) for seed in opts.seeds] + [(opts.seeds[0], n) for n in opts.extra_points]
+    print(f"psb-dev cross-validation: {opts.points} points, seeds {opts.seeds}; at seed {opts.seeds[0]} also "
+          f"{opts.extra_points or 'no other'} points; {os.uname().machine}, {os.cpu_count()} cores")
     for parts in opts.parts:
         pooled: dict[str, dict[str, tuple[str, float]]] = {}
         per_seed: dict[str, list[float]] = {}
         for name, (args, src) in settings.items():
             pooled[name] = {}
             per_seed[name] = []
-            for seed in opts.seeds:
-                folder = opts.work / name / f"s{seed}-{parts}-{opts.points}"
-                report = run(opts.data, folder, args, src, seed, parts, opts.points, opts.workers)
+            for seed, points in cases:
+                folder = opts.work / name / f"s{seed}-{parts}-{points}"
+                report = run(opts.data, folder, args, src, seed, parts, points, opts.workers)
                 scores = read_scores(report)
                 per_seed[name].append(category_mean(scores))
-                pooled[name].update({f"{model}/s{seed}": value for model, value in scores.items()})
+                pooled[name].update({f"{model}/s{seed}/{points}": value for model, value in scores.items()})
         cv = category_cv(pooled)
         print(f"\n--parts {parts}")
-        print(f"{'setting':<24} " + " ".join(f"seed {s:<3}" for s in opts.seeds) + "  pooled")
+        print(f"{'setting':<24} " + " ".join(f"{f's{s}/{n // 1000}K':>8}" for s, n in cases) + "  pooled")
         for name in settings:
             print(f"{name:<24} " + " ".join(f"{v:8.4f}" for v in per_seed[name]) + f"  {cv.full[name]:.4f}")
         print(f"fold mean {cv.fold_mean:.4f} (best on the full set: {cv.best})")

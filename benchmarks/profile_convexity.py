@@ -38,6 +38,7 @@ STAGES = [  # (row, function names that do it: the first one found is used)
     ("farthest-point samples", ("_farthest_point_samples", "farthest_point_samples"), ""),
     ("visibility (sphere tracing)", ("_trace",), "minus clearance"),
     ("sample graph + edge distances", ("_knn_graph", "knn_graph"), "plus edges"),  # old: and the cut's
+    ("kinks along the sample edges", ("_chord_kinks",), ""),
     ("geodesics (all pairs, samples)", ("geodesic_distances",), ""),
     ("spectral embedding (+ k-means, old)", ("spectral_embedding", "over_segment"), ""),
     ("k-means runs", ("kmeans_pieces",), ""),

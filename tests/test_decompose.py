@@ -20,13 +20,13 @@ MAX_RI_ERROR = 0.05
 
 # Shapes a method does not yet recover within MAX_RI_ERROR (see the closing note of issue 2):
 # fuzzy: box-like parts joined to a thin slab, the quadruped's legs and the cross (one extra
-# part on the ball) with estimated normals; convexity: the table with its exact (facet) normals.
-# The convexity table with estimated normals sat at a tie of its merge criterion (a change of
-# the coordinates by ~1e-16 gave 6 parts instead of 5, issue 10) until the medoid of nine
-# k-means runs replaced the single run.
+# part on the ball) with estimated normals. The convexity table with estimated normals sat at a
+# tie of its merge criterion (a change of the coordinates by ~1e-16 gave 6 parts instead of 5,
+# issue 10) until the medoid of nine k-means runs replaced the single run; with its exact
+# (facet) normals it is recovered with the kinks along the sample edges (ninth session).
 KNOWN_MISSES = {
     "fuzzy": {("table", True), ("table", False), ("quadruped", False), ("cross", False)},
-    "convexity": {("table", True)},
+    "convexity": set(),
 }
 
 

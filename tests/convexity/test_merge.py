@@ -139,6 +139,40 @@ def test_recovers_parts_of_synthetic_shapes(name):
     assert rand_index_error(result.labels, shape.labels) < 0.05
 
 
+def _stepped_shaft(n: int, rng: np.random.Generator) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Two coaxial cylinders, radii 0.2 and 0.17, each 0.6 long, capped: points, normals, cylinder."""
+    r1, r2, h = 0.2, 0.17, 0.6
+    # Each cylinder's side (radius, z from, z to), the shoulder at z = h and the two end caps
+    # ((inner, outer) radius, z, the normal's z); the last field is the cylinder it belongs to.
+    surfaces = [("side", r1, 0.0, h, 0), ("side", r2, h, 2 * h, 1), ("disk", (r2, r1), h, 1.0, 0),
+                ("disk", (0.0, r1), 0.0, -1.0, 0), ("disk", (0.0, r2), 2 * h, 1.0, 1)]
+    area = [2 * np.pi * r1 * h, 2 * np.pi * r2 * h, np.pi * (r1**2 - r2**2), np.pi * r1**2, np.pi * r2**2]
+    points, normals, labels = [], [], []
+    counts = rng.multinomial(n, np.array(area) / sum(area))
+    for (kind, radius, a, b, label), m in zip(surfaces, counts, strict=True):
+        angle = rng.uniform(0.0, 2.0 * np.pi, m)
+        ring = np.column_stack([np.cos(angle), np.sin(angle), np.zeros(m)])
+        if kind == "side":
+            points.append(radius * ring + np.outer(rng.uniform(a, b, m), [0, 0, 1]))
+            normals.append(ring)
+        else:
+            r = np.sqrt(rng.uniform(radius[0] ** 2, radius[1] ** 2, m))
+            points.append(r[:, None] * ring + [0.0, 0.0, a])
+            normals.append(np.tile([0.0, 0.0, b], (m, 1)))
+        labels.append(np.full(m, label))
+    return np.vstack(points), np.vstack(normals), np.concatenate(labels)
+
+
+def test_a_shoulder_narrower_than_the_samples_splits_a_shaft():
+    """The shoulder (0.03 wide) is narrower than the samples' spacing (about 0.05), so their normals
+    are parallel across it; the kinks between the points see its concave corner (psb's bearings)."""
+    points, normals, cylinder = _stepped_shaft(6000, np.random.default_rng(0))
+    result = convexity_decomposition(points, normals, **FAST)
+    assert result.n_parts == 2
+    assert rand_index_error(result.labels, cylinder) < 0.01
+    assert convexity_decomposition(points, normals, min_kink=None, **FAST).n_parts == 1
+
+
 @pytest.mark.slow
 def test_exact_part_count_and_tree_contract(dumbbell):
     result = convexity_decomposition(dumbbell.points, dumbbell.normals, n_parts=2, **FAST)

@@ -7,7 +7,7 @@ import pytest
 from scipy.sparse import csr_array
 
 from pointparts.errors import InvalidInputError
-from pointparts.graph.distance import edge_distances, is_concave
+from pointparts.graph.distance import _chord_kinks, _edge_distances, edge_distances, is_concave
 from pointparts.graph.neighborhood import knn_graph
 
 RULES = ("either", "sum")
@@ -207,3 +207,63 @@ def test_colour_term_adds_the_colour_difference():
         edge_distances(edge_graph(3, [(0, 1)]), points, normals, color_weight=0.5)
     with pytest.raises(InvalidInputError, match="variation_weight > 0 needs a surface variation"):
         edge_distances(edge_graph(3, [(0, 1)]), points, normals, variation_weight=1.0)
+
+
+def _profile(segments: list[tuple[tuple[float, float], tuple[float, float], tuple[float, float]]],
+             spacing: float = 0.01) -> tuple[np.ndarray, np.ndarray]:
+    """Points every ``spacing`` along a polyline in the x-z plane, two rows deep in y.
+
+    Every segment is (start, end, outward normal), each an (x, z) pair.
+    """
+    points, normals = [], []
+    for start, end, normal in segments:
+        a, b = np.array(start), np.array(end)
+        count = max(int(round(np.linalg.norm(b - a) / spacing)), 1)
+        for t in np.arange(count) / count:
+            x, z = a + t * (b - a)
+            for y in (0.0, spacing):
+                points.append((x, y, z))
+                normals.append((normal[0], 0.0, normal[1]))
+    return np.array(points), np.array(normals)
+
+
+def _kink(points, normals, a, b, **kwargs) -> float:
+    index = np.array([int(np.argmin(np.linalg.norm(points - p, axis=1))) for p in (a, b)])
+    return float(_chord_kinks(edge_graph(2, [(0, 1), (1, 0)]), index, points, normals, **kwargs)[0, 1])
+
+
+def test_chord_kinks_see_a_step_narrower_than_the_samples():
+    """Floor, a riser 0.02 high, a raised floor: the two samples' normals are parallel, the step is not."""
+    points, normals = _profile([((0.0, 0.0), (0.5, 0.0), (0.0, 1.0)), ((0.5, 0.0), (0.5, 0.02), (-1.0, 0.0)),
+                                ((0.5, 0.02), (1.0, 0.02), (0.0, 1.0))])
+    assert _kink(points, normals, (0.45, 0, 0), (0.55, 0, 0.02)) == pytest.approx(1.0)  # the concave corner
+    assert _kink(points, normals, (0.1, 0, 0), (0.2, 0, 0)) == 0.0  # flat floor
+    # Seen from below (normals flipped) the top corner of the riser is the concave one.
+    assert _kink(points, -normals, (0.45, 0, 0), (0.55, 0, 0.02)) == pytest.approx(1.0)
+    down, down_n = _profile([((0.0, 0.02), (0.5, 0.02), (0.0, 1.0)), ((0.5, 0.02), (0.5, 0.0), (1.0, 0.0)),
+                             ((0.5, 0.0), (1.0, 0.0), (0.0, 1.0))])
+    assert _kink(down, down_n, (0.45, 0, 0.02), (0.55, 0, 0)) == pytest.approx(1.0)  # its foot is concave
+    ridge, ridge_n = _profile([((0.0, 0.0), (0.5, 0.0), (0.0, 1.0)), ((0.5, 0.0), (0.5, -0.3), (1.0, 0.0))])
+    assert _kink(ridge, ridge_n, (0.45, 0, 0), (0.5, 0, -0.05)) == 0.0  # a convex edge: no kink
+
+
+def test_chord_kinks_below_the_floor_count_zero():
+    """A 30-degree concave bend: 1 - cos 30 = 0.134, counted by a floor of 0.1, not by 0.3."""
+    c, s = np.cos(np.pi / 6), np.sin(np.pi / 6)
+    points, normals = _profile([((0.0, 0.0), (0.5, 0.0), (0.0, 1.0)),
+                                ((0.5, 0.0), (0.5 + 0.5 * c, 0.5 * s), (-s, c))])
+    a, b = (0.45, 0, 0), (0.5 + 0.05 * c, 0, 0.05 * s)
+    assert _kink(points, normals, a, b, floor=0.1) == pytest.approx(1.0 - c)
+    assert _kink(points, normals, a, b, floor=0.3) == 0.0
+
+
+def test_a_kink_makes_the_edge_concave_and_lengthens_it():
+    """Two samples with parallel normals: angular term 0, convex; with a kink of 1 it is concave and 1."""
+    points = np.array([[0.0, 0, 0], [1.0, 0, 0]])
+    normals = np.array([[0.0, 0, 1], [0.0, 0, 1]])
+    graph = edge_graph(2, [(0, 1), (1, 0)])
+    plain = _edge_distances(graph, points, normals, delta=0.5)
+    kinked = _edge_distances(graph, points, normals, delta=0.5, kinks=graph.copy())
+    assert plain.angular[0, 1] == 0.0 and not plain.concave[0, 1]
+    assert kinked.angular[0, 1] == 1.0 and kinked.concave[0, 1]
+    assert kinked.weights[0, 1] == pytest.approx(0.5 + 0.5)  # both terms at their mean

@@ -26,7 +26,7 @@ from .._validation import (
 )
 from ..errors import NotClosedError, PointpartsWarning
 from ..graph.boundary import _cut_band, fuzzy_band
-from ..graph.distance import _angular_distances, _edge_distances
+from ..graph.distance import _angular_distances, _chord_kinks, _edge_distances
 from ..graph.geodesic import geodesic_distances
 from ..graph.neighborhood import _knn_graph, symmetrize
 from ..result import Decomposition, PartTree, relabel_sequential, subtree_sizes
@@ -111,6 +111,10 @@ class ConvexityOptions(MethodOptions):
                           "fraction of the mean distance", symbol="σ")
     geodesic_weight: float = option(0.5, Interval(float, 0.0, 1.0),
                                     "weight of the geodesic term in the over-segmentation's distance")
+    min_kink: float | None = option(0.3, Interval(float, 0.0, 2.0, allow_none=True),
+                                    "smallest concave kink between neighbouring points that creases the "
+                                    "samples' graph (a step narrower than their spacing); none: the "
+                                    "samples' own normals only")
     max_points: int = option(50_000, Interval(int, MIN_POINTS),
                              "a larger cloud is decomposed on a random subset of this many points")
 
@@ -305,7 +309,9 @@ class _Samples:
         sp, sn = points[index], normals[index]
         vis = _visibility_matrix(grid, sp)
         graph = symmetrize(_knn_graph(sp, _GRAPH_NEIGHBOURS))
-        edges = _edge_distances(graph, sp, sn, delta=options.geodesic_weight)
+        kinks = None if options.min_kink is None else _chord_kinks(graph, index, points, normals,
+                                                                 floor=options.min_kink)
+        edges = _edge_distances(graph, sp, sn, delta=options.geodesic_weight, kinks=kinks)
         dist = geodesic_distances(symmetrize(edges.weights))
         crease = symmetrize(csr_array(edges.angular.multiply(edges.concave)))
         return cls(index, sp, sn, vis, graph, dist, crease)

@@ -1,4 +1,7 @@
-"""Edge distances: the paper's geodesic and angular terms with the concavity test (docs/ALGORITHM.md §4)."""
+"""Edge distances: the paper's geodesic and angular terms with the concavity test (docs/ALGORITHM.md §4).
+
+Also the kinks that a sparse graph's edges step over (:func:`_chord_kinks`).
+"""
 
 from __future__ import annotations
 
@@ -6,8 +9,9 @@ from dataclasses import dataclass
 
 import numpy as np
 from scipy.sparse import csr_array
+from scipy.spatial import cKDTree
 
-from .._validation import check_float, check_normals, check_option, check_points
+from .._validation import check_float, check_normals, check_option, check_points, query_threads
 from ..errors import InvalidInputError
 
 __all__ = ["EdgeDistances", "edge_distances", "is_concave"]
@@ -154,6 +158,66 @@ def edge_distances(graph: csr_array, points: np.ndarray, normals: np.ndarray, *,
                            variation_weight=variation_weight, colors=colors, color_weight=color_weight)
 
 
+def _chord_kinks(graph: csr_array, index: np.ndarray, points: np.ndarray, normals: np.ndarray, *,
+                floor: float = 0.3) -> csr_array:
+    """The sharpest concave kink of the surface along every edge of a graph of samples.
+
+    Each edge's chord, from ``points[index[a]]`` to ``points[index[b]]``, is walked in steps
+    of about half the points' spacing; every step is snapped to its nearest point, and the
+    kink between consecutive points is their angular distance ``1 - N · N'`` where the pair is
+    concave (:func:`is_concave`), 0 where it is convex. A step narrower than the samples'
+    spacing (a shaft's shoulder) turns a concave and a convex corner between two samples whose
+    own normals are parallel; the kinks still see its concave corner. Kinks below ``floor``
+    count as 0, so that a bend spread over many points adds nothing (sharp facets of a noisy
+    mesh still count: a sixth of the edges of psb's bust 302).
+
+    Parameters
+    ----------
+    graph : (s, s) csr_array
+        Graph of the samples; its stored entries are the edges.
+    index : (s,) int64
+        Point of every sample.
+    points : (n, 3) float64
+    normals : (n, 3) float64
+        Unit outward normals of the points.
+    floor : float, default=0.3
+        Smallest kink counted (0.3: a corner of about 45 degrees).
+
+    Returns
+    -------
+    (s, s) csr_array
+        The largest kink along every edge of ``graph`` (explicit zeros where there is none).
+
+    Examples
+    --------
+    >>> x = np.linspace(0.0, 1.0, 11)
+    >>> floor_pts = np.column_stack([x, np.zeros(11), np.zeros(11)])  # the floor z = 0 ...
+    >>> wall_pts = np.column_stack([np.ones(10), np.zeros(10), x[1:]])  # ... and a wall x = 1
+    >>> pts = np.vstack([floor_pts, wall_pts])
+    >>> nrm = np.vstack([np.tile([0.0, 0, 1], (11, 1)), np.tile([-1.0, 0, 0], (10, 1))])
+    >>> g = csr_array(([1.0, 1.0], ([0, 1], [1, 0])), shape=(2, 2))
+    >>> _chord_kinks(g, np.array([5, 15]), pts, nrm).toarray().tolist()  # across the concave corner
+    [[0.0, 1.0], [1.0, 0.0]]
+    """
+    coo = csr_array(graph).tocoo()
+    # A chord and its reverse meet the same points: walk each unordered pair once.
+    low = np.minimum(coo.row, coo.col).astype(np.int64)
+    high = np.maximum(coo.row, coo.col).astype(np.int64)
+    pair, edge_pair = np.unique(low * graph.shape[0] + high, return_inverse=True)
+    start, end = index[pair // graph.shape[0]], index[pair % graph.shape[0]]
+    steps = max(2, int(2.0 * np.sqrt(len(points) / max(len(index), 1))))
+    t = np.linspace(0.0, 1.0, steps + 1)
+    chord = points[start][:, None, :] + t[None, :, None] * (points[end] - points[start])[:, None, :]
+    near = cKDTree(points).query(chord.reshape(-1, 3), workers=query_threads())[1]
+    near = near.reshape(len(start), steps + 1)
+    near[:, 0], near[:, -1] = start, end
+    a, b = near[:, :-1].ravel(), near[:, 1:].ravel()
+    cos = np.clip(np.einsum("ij,ij->i", normals[a], normals[b]), -1.0, 1.0)
+    kink = np.where(is_concave(points[a], normals[a], points[b], normals[b]), 1.0 - cos, 0.0)
+    kink = np.where(kink >= floor, kink, 0.0).reshape(len(start), steps).max(axis=1)
+    return csr_array((kink[edge_pair], (coo.row, coo.col)), shape=graph.shape)
+
+
 def _angular_distances(points: np.ndarray, normals: np.ndarray, i: np.ndarray, j: np.ndarray, *,
                        eta_convex: float = 0.1, eta_concave: float = 1.0, tol: float = 0.0,
                        concavity: str = "either") -> tuple[np.ndarray, np.ndarray]:
@@ -167,13 +231,21 @@ def _edge_distances(graph: csr_array, points: np.ndarray, normals: np.ndarray, *
                     eta_convex: float = 0.1, eta_concave: float = 1.0, tol: float = 0.0,
                     concavity: str = "either", variation: np.ndarray | None = None,
                     variation_weight: float = 0.0, colors: np.ndarray | None = None,
-                    color_weight: float = 0.0) -> EdgeDistances:
-    """:func:`edge_distances` of valid arrays (the pipelines' entry: no checks, no copies)."""
+                    color_weight: float = 0.0, kinks: csr_array | None = None) -> EdgeDistances:
+    """:func:`edge_distances` of valid arrays (the pipelines' entry: no checks, no copies).
+
+    ``kinks`` (on the graph's edges, :func:`_chord_kinks`): an edge whose kink is larger than
+    its angular term takes the kink as its angular term and counts as concave.
+    """
     coo = csr_array(graph).tocoo()
     i, j = coo.row, coo.col
     geod = np.linalg.norm(points[j] - points[i], axis=1)
     ang, concave = _angular_distances(points, normals, i, j, eta_convex=eta_convex, eta_concave=eta_concave,
                                       tol=tol, concavity=concavity)
+    if kinks is not None:
+        kink = np.asarray(csr_array(kinks)[i, j]).ravel()
+        concave = concave | (kink > ang)
+        ang = np.maximum(ang, kink)
     mean_geod = float(geod.mean()) if geod.size else 1.0
     mean_ang = float(ang.mean()) if ang.size else 0.0
     weight = delta * geod / max(mean_geod, 1e-300)
