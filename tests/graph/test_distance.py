@@ -267,3 +267,15 @@ def test_a_kink_makes_the_edge_concave_and_lengthens_it():
     assert plain.angular[0, 1] == 0.0 and not plain.concave[0, 1]
     assert kinked.angular[0, 1] == 1.0 and kinked.concave[0, 1]
     assert kinked.weights[0, 1] == pytest.approx(0.5 + 0.5)  # both terms at their mean
+
+
+def test_chord_kinks_ignore_a_convex_edge_under_depth_noise():
+    """Across a convex 90-degree edge, noise lifts the side's point 0.001 above the top's plane.
+
+    The "either" test calls the pair concave (1 - N . N' = 1); the "sum" test, which the kinks
+    use, weighs that against the 0.01 the top's point lies outside the side's plane: convex.
+    """
+    points = np.array([[0.49, 0.0, 0.0], [0.5, 0.0, 0.001]])  # on the top, on the side
+    normals = np.array([[0.0, 0.0, 1.0], [1.0, 0.0, 0.0]])
+    assert is_concave(points[:1], normals[:1], points[1:], normals[1:], rule="either")[0]
+    assert _kink(points, normals, points[0], points[1]) == 0.0

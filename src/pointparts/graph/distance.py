@@ -165,7 +165,9 @@ def _chord_kinks(graph: csr_array, index: np.ndarray, points: np.ndarray, normal
     Each edge's chord, from ``points[index[a]]`` to ``points[index[b]]``, is walked in steps
     of about half the points' spacing; every step is snapped to its nearest point, and the
     kink between consecutive points is their angular distance ``1 - N · N'`` where the pair is
-    concave (:func:`is_concave`), 0 where it is convex. A step narrower than the samples'
+    concave by the "sum" rule of :func:`is_concave`, 0 where it is convex (the "either" rule,
+    which one noisy point above the other's tangent plane satisfies, turns a sharp convex
+    edge of a noisy scan into a kink). A step narrower than the samples'
     spacing (a shaft's shoulder) turns a concave and a convex corner between two samples whose
     own normals are parallel; the kinks still see its concave corner. Kinks below ``floor``
     count as 0, so that a bend spread over many points adds nothing (sharp facets of a noisy
@@ -213,7 +215,7 @@ def _chord_kinks(graph: csr_array, index: np.ndarray, points: np.ndarray, normal
     near[:, 0], near[:, -1] = start, end
     a, b = near[:, :-1].ravel(), near[:, 1:].ravel()
     cos = np.clip(np.einsum("ij,ij->i", normals[a], normals[b]), -1.0, 1.0)
-    kink = np.where(is_concave(points[a], normals[a], points[b], normals[b]), 1.0 - cos, 0.0)
+    kink = np.where(is_concave(points[a], normals[a], points[b], normals[b], rule="sum"), 1.0 - cos, 0.0)
     kink = np.where(kink >= floor, kink, 0.0).reshape(len(start), steps).max(axis=1)
     return csr_array((kink[edge_pair], (coo.row, coo.col)), shape=graph.shape)
 
