@@ -166,12 +166,12 @@ def _chord_kinks(graph: csr_array, index: np.ndarray, points: np.ndarray, normal
     of about half the points' spacing; every step is snapped to its nearest point, and the
     kink between consecutive points is their angular distance ``1 - N · N'`` where the pair is
     concave by the "sum" rule of :func:`is_concave`, 0 where it is convex (the "either" rule,
-    which one noisy point above the other's tangent plane satisfies, turns a sharp convex
-    edge of a noisy scan into a kink). A step narrower than the samples'
-    spacing (a shaft's shoulder) turns a concave and a convex corner between two samples whose
-    own normals are parallel; the kinks still see its concave corner. Kinks below ``floor``
-    count as 0, so that a bend spread over many points adds nothing (sharp facets of a noisy
-    mesh still count: a sixth of the edges of psb's bust 302).
+    which one noisy point above the other's tangent plane satisfies, turns a sharp convex edge
+    of a noisy scan into a kink). A step narrower than the samples' spacing (a shaft's
+    shoulder) turns a concave and a convex corner between two samples whose own normals are
+    parallel; the kinks still see its concave corner. Kinks below ``floor`` count as 0, so that
+    a bend spread over many points adds nothing (sharp facets of a noisy mesh still count: a
+    sixth of the edges of psb's bust 302).
 
     Parameters
     ----------
