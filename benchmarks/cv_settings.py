@@ -13,7 +13,8 @@ interrupted study resumes); ``--extra-points`` adds runs at other densities, at 
 The per-model Rand Index errors of all runs are pooled, a model, seed and density counting as
 one case, and :func:`pointparts.evaluation.cv.category_cv` chooses the
 setting per held-out category. Prints, for every mode, each setting's full-set mean (the mean
-of category means) per seed and pooled, then the fold mean and which setting each fold chose.
+of category means) per run (seed and density) and pooled, then the fold mean and which
+setting each fold chose.
 A setting counts as better when the fold mean says so, not the full-set mean alone.
 """
 
@@ -76,21 +77,21 @@ def main() -> None:
           f"{opts.extra_points or 'no other'} points; {os.uname().machine}, {os.cpu_count()} cores")
     for parts in opts.parts:
         pooled: dict[str, dict[str, tuple[str, float]]] = {}
-        per_seed: dict[str, list[float]] = {}
+        per_case: dict[str, list[float]] = {}
         for name, (args, src) in settings.items():
             pooled[name] = {}
-            per_seed[name] = []
+            per_case[name] = []
             for seed, points in cases:
                 folder = opts.work / name / f"s{seed}-{parts}-{points}"
                 report = run(opts.data, folder, args, src, seed, parts, points, opts.workers)
                 scores = read_scores(report)
-                per_seed[name].append(category_mean(scores))
+                per_case[name].append(category_mean(scores))
                 pooled[name].update({f"{model}/s{seed}/{points}": value for model, value in scores.items()})
         cv = category_cv(pooled)
         print(f"\n--parts {parts}")
         print(f"{'setting':<24} " + " ".join(f"{f's{s}/{n // 1000}K':>8}" for s, n in cases) + "  pooled")
         for name in settings:
-            print(f"{name:<24} " + " ".join(f"{v:8.4f}" for v in per_seed[name]) + f"  {cv.full[name]:.4f}")
+            print(f"{name:<24} " + " ".join(f"{v:8.4f}" for v in per_case[name]) + f"  {cv.full[name]:.4f}")
         print(f"fold mean {cv.fold_mean:.4f} (best on the full set: {cv.best})")
         chosen: dict[str, list[str]] = {}
         for category, name in cv.choices.items():
