@@ -228,7 +228,9 @@ def _profile(segments: list[tuple[tuple[float, float], tuple[float, float], tupl
 
 
 def _kink(points, normals, a, b, **kwargs) -> float:
+    """The kink between the points nearest a and b, read on every point unless told."""
     index = np.array([int(np.argmin(np.linalg.norm(points - p, axis=1))) for p in (a, b)])
+    kwargs.setdefault("points_per_sample", None)
     return float(_chord_kinks(edge_graph(2, [(0, 1), (1, 0)]), index, points, normals, **kwargs)[0, 1])
 
 
@@ -279,3 +281,21 @@ def test_chord_kinks_ignore_a_convex_edge_under_depth_noise():
     normals = np.array([[0.0, 0.0, 1.0], [1.0, 0.0, 0.0]])
     assert is_concave(points[:1], normals[:1], points[1:], normals[1:], rule="either")[0]
     assert _kink(points, normals, points[0], points[1]) == 0.0
+
+
+def test_chord_kinks_of_a_dense_cloud_read_twenty_points_per_sample():
+    """A step 0.02 high under 40 samples 0.025 apart, sampled every 0.001 (2,040 points, 51 a sample).
+
+    The chords are snapped to a random 800 of the points (with the samples'): the edge over the
+    step still sees its concave corner, and the flat edges see none.
+    """
+    points, normals = _profile([((0.0, 0.0), (0.5, 0.0), (0.0, 1.0)), ((0.5, 0.0), (0.5, 0.02), (-1.0, 0.0)),
+                                ((0.5, 0.02), (1.0, 0.02), (0.0, 1.0))], spacing=0.001)
+    at = 0.0125 + 0.025 * np.arange(40)
+    on_floor = np.column_stack([at, np.zeros(40), 0.02 * (at > 0.5)])
+    index = np.array([int(np.argmin(np.linalg.norm(points - p, axis=1))) for p in on_floor])
+    chain = edge_graph(40, [(i, i + 1) for i in range(39)] + [(i + 1, i) for i in range(39)])
+    kinks = _chord_kinks(chain, index, points, normals).toarray()
+    assert len(points) > 20 * 40
+    assert kinks[19, 20] == pytest.approx(1.0)  # from x = 0.4875 to 0.5125, over the step
+    assert np.count_nonzero(kinks) == 2  # that edge, both ways

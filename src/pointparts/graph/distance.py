@@ -13,6 +13,7 @@ from scipy.spatial import cKDTree
 
 from .._validation import check_float, check_normals, check_option, check_points, query_threads
 from ..errors import InvalidInputError
+from ..sampling import random_subset
 
 __all__ = ["EdgeDistances", "edge_distances", "is_concave"]
 
@@ -159,11 +160,12 @@ def edge_distances(graph: csr_array, points: np.ndarray, normals: np.ndarray, *,
 
 
 def _chord_kinks(graph: csr_array, index: np.ndarray, points: np.ndarray, normals: np.ndarray, *,
-                floor: float = 0.3) -> csr_array:
+                floor: float = 0.3, points_per_sample: int | None = 20) -> csr_array:
     """The sharpest concave kink of the surface along every edge of a graph of samples.
 
     Each edge's chord, from ``points[index[a]]`` to ``points[index[b]]``, is walked in steps
-    of about half the points' spacing; every step is snapped to its nearest point, and the
+    of about half the points' spacing; every step is snapped to its nearest point (of at most
+    ``points_per_sample`` points a sample, so that a denser cloud is read at the same scale), and the
     kink between consecutive points is their angular distance ``1 - N · N'`` where the pair is
     concave by the "sum" rule of :func:`is_concave`, 0 where it is convex (the "either" rule,
     which one noisy point above the other's tangent plane satisfies, turns a sharp convex edge
@@ -184,6 +186,10 @@ def _chord_kinks(graph: csr_array, index: np.ndarray, points: np.ndarray, normal
         Unit outward normals of the points.
     floor : float, default=0.3
         Smallest kink counted (0.3: a corner of about 45 degrees).
+    points_per_sample : int or None, default=20
+        The chords are snapped to at most this many points per sample (a fixed random subset
+        of the points, with every sample's own point), so that the kinks see the surface at
+        the same scale whatever the cloud's density; None: every point.
 
     Returns
     -------
@@ -207,11 +213,15 @@ def _chord_kinks(graph: csr_array, index: np.ndarray, points: np.ndarray, normal
     high = np.maximum(coo.row, coo.col).astype(np.int64)
     pair, edge_pair = np.unique(low * graph.shape[0] + high, return_inverse=True)
     start, end = index[pair // graph.shape[0]], index[pair % graph.shape[0]]
-    steps = max(2, int(2.0 * np.sqrt(len(points) / max(len(index), 1))))
+    read = np.arange(len(points))
+    if points_per_sample is not None and len(points) > points_per_sample * len(index):
+        drawn = random_subset(points, points_per_sample * len(index), np.random.default_rng(0))
+        read = np.union1d(drawn, index)
+    steps = max(2, int(2.0 * np.sqrt(len(read) / max(len(index), 1))))
     t = np.linspace(0.0, 1.0, steps + 1)
     chord = points[start][:, None, :] + t[None, :, None] * (points[end] - points[start])[:, None, :]
-    near = cKDTree(points).query(chord.reshape(-1, 3), workers=query_threads())[1]
-    near = near.reshape(len(start), steps + 1)
+    near = cKDTree(points[read]).query(chord.reshape(-1, 3), workers=query_threads())[1]
+    near = read[near.reshape(len(start), steps + 1)]
     near[:, 0], near[:, -1] = start, end
     a, b = near[:, :-1].ravel(), near[:, 1:].ravel()
     cos = np.clip(np.einsum("ij,ij->i", normals[a], normals[b]), -1.0, 1.0)
