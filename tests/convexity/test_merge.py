@@ -11,7 +11,7 @@ from scipy.sparse import csr_array
 from pointparts import ConvexityOptions, PartDecomposer, datasets, decompose
 from pointparts.convexity import MergeRule, convexity_decomposition, merge_pieces, over_segment
 from pointparts.convexity._pipeline import _medoid
-from pointparts.convexity.merge import MergeTree, piece_leaves, tree_from_merges
+from pointparts.convexity.merge import MergeTree, _smallest_splits_first, piece_leaves, tree_from_merges
 from pointparts.errors import InvalidInputError, NotClosedError, PointpartsWarning
 from pointparts.evaluation import rand_index_error
 from pointparts.result import relabel_sequential
@@ -44,6 +44,40 @@ def test_piece_leaves_undo_the_last_merges():
     assert parts(3) == [0, 0, 1, 1, 2]
     assert parts(2) == [0, 0, 0, 0, 1]
     assert parts(1) == [0, 0, 0, 0, 0]
+
+
+def test_size_order_splits_off_the_smallest_cluster_first():
+    """Pieces of 10, 10, 1 and 10 samples; merged {0, 1} after {2, 3}, then everything (all allowed).
+
+    With three parts the score order undoes the last merge made, {0, 1}, cutting 100 pairs of
+    samples apart; the size order undoes {2, 3} (10 pairs). Coarser levels are the same.
+    """
+    pieces = np.repeat([0, 1, 2, 3], [10, 10, 1, 10])
+    merges = np.array([[2, 3], [0, 1], [4, 5]])  # clusters 4 = {2, 3}, 5 = {0, 1}, 6 = all
+    tree = MergeTree(merges=merges, convexity=np.array([1, 1, 1, 1, 0.95, 0.98, 0.93]),
+                     crease=np.array([0.01, 0.02, 0.03]), n_auto=1)
+    by_size = _smallest_splits_first(tree, np.bincount(pieces).astype(float))
+
+    def parts(t, k):
+        parent, _, cluster = tree_from_merges(t, 4, k)
+        return relabel_sequential(piece_leaves(t.merges, 4, parent, cluster)[pieces])
+
+    assert rand_index_error(parts(tree, 3), np.repeat([0, 1, 2], [10, 10, 11])) == 0.0
+    assert rand_index_error(parts(by_size, 3), np.repeat([0, 1, 2], [20, 1, 10])) == 0.0
+    for k in (1, 2, 4):
+        assert rand_index_error(parts(by_size, k), parts(tree, k)) == 0.0
+    # Every cluster keeps its convexity and every merge its crease under the new numbering.
+    assert by_size.merges.tolist() == [[0, 1], [2, 3], [5, 4]]
+    assert by_size.convexity.tolist() == [1, 1, 1, 1, 0.98, 0.95, 0.93]
+    assert by_size.crease.tolist() == [0.02, 0.01, 0.03]
+
+
+def test_size_order_leaves_the_automatic_parts_alone(dumbbell):
+    options = {order: ConvexityOptions(**FAST, split_order=order) for order in ("score", "size")}
+    runs = {order: convexity_decomposition(dumbbell.points, dumbbell.normals, options[order], random_state=0)
+            for order in options}
+    assert np.array_equal(runs["score"].labels, runs["size"].labels)
+    assert runs["size"].n_parts == 3
 
 
 def test_medoid_is_the_labelling_nearest_the_others_in_rand_index():

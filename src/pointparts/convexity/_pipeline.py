@@ -115,6 +115,9 @@ class ConvexityOptions(MethodOptions):
                                     "smallest concave kink between neighbouring points that creases the "
                                     "samples' graph (a step narrower than their spacing); none: the "
                                     "samples' own normals only")
+    split_order: str = option("size", OneOf(("score", "size")),
+                              "with more parts than the merge criterion gives, undo first the merges "
+                              "made last, or those joining the smallest pair of clusters")
     max_points: int = option(50_000, Interval(int, MIN_POINTS),
                              "a larger cloud is decomposed on a random subset of this many points")
 
@@ -123,7 +126,8 @@ class ConvexityOptions(MethodOptions):
         """The merge criteria of these options."""
         return MergeRule(tau=self.tau, kappa=self.kappa, crease_free=self.crease_free, measure=self.measure,
                          thickness_ratio=self.thickness_ratio,
-                         crease_free_thickness_ratio=self.crease_free_thickness_ratio)
+                         crease_free_thickness_ratio=self.crease_free_thickness_ratio,
+                         split_order=self.split_order)
 
 
 def convexity_decomposition(

@@ -179,6 +179,10 @@ class MergeRule:
         whatever its thickness: a cone's tip or a cube's corner is not a part.
     crease_free_thickness_ratio : float or None, default=None
         The same ratio for the merges allowed by ``crease_free`` alone; None: ``thickness_ratio``.
+    split_order : {"score", "size"}, default="size"
+        Which allowed merges are undone first when more parts than :attr:`MergeTree.n_auto`
+        are asked for: the last made (the lowest scores), or those whose two clusters have the
+        smallest product of sizes (a wrong cut then separates the fewest pairs of samples).
     """
 
     tau: float = 0.9
@@ -188,6 +192,7 @@ class MergeRule:
     measure: str = "cross"
     thickness_ratio: float | None = None
     crease_free_thickness_ratio: float | None = None
+    split_order: str = "size"
 
     def __post_init__(self) -> None:
         check_float(self.tau, name="tau", low=0.0, high=1.0)
@@ -195,6 +200,7 @@ class MergeRule:
         check_float(self.crease_free, name="crease_free", low=0.0)
         check_float(self.crease_weight, name="crease_weight", low=0.0)
         check_option(self.measure, ("union", "cross"), name="measure")
+        check_option(self.split_order, ("score", "size"), name="split_order")
         for name in ("thickness_ratio", "crease_free_thickness_ratio"):
             if getattr(self, name) is not None:
                 check_float(getattr(self, name), name=name, low=1.0)
@@ -344,8 +350,42 @@ def merge_pieces(pieces: np.ndarray, visibility: np.ndarray, graph: csr_array, c
         merges[t] = (i, j)
         creases[t] = crease_ij[flat // len(ids), flat % len(ids)]
         state.merge(i, j, p + t)
-    return MergeTree(merges=merges, convexity=state.convexity, crease=creases,
-                     n_auto=1 if n_auto is None else n_auto)
+    n_auto = 1 if n_auto is None else n_auto
+    tree = MergeTree(merges=merges, convexity=state.convexity, crease=creases, n_auto=n_auto)
+    return _smallest_splits_first(tree, state.size[:p]) if rule.split_order == "size" else tree
+
+
+def _smallest_splits_first(tree: MergeTree, size: np.ndarray) -> MergeTree:
+    """Reorder the allowed merges so that the one with the smallest product of sizes is undone first.
+
+    ``size`` (p,) is the pieces' sizes. The allowed merges (the first ``p - n_auto``) build a
+    forest under the ``n_auto`` clusters; going down from those, the open merge whose two
+    clusters have the smallest product of sizes takes the latest place left, so every merge
+    still comes after the merges of its clusters. The merges after ``n_auto`` keep their
+    order; cluster ids are renumbered to the new order.
+    """
+    p = len(size)
+    n_allowed = p - tree.n_auto
+    total = np.concatenate([size, np.zeros(max(p - 1, 0))])
+    for t, (i, j) in enumerate(tree.merges):
+        total[p + t] = total[i] + total[j]
+    made_by = set(range(n_allowed))
+    for t in range(n_allowed):
+        made_by.difference_update(int(c) - p for c in tree.merges[t] if c >= p)
+    open_merges, place, last = sorted(made_by), np.arange(p - 1), n_allowed - 1
+    while open_merges:
+        products = [total[tree.merges[t][0]] * total[tree.merges[t][1]] for t in open_merges]
+        t = open_merges.pop(int(np.argmin(products)))
+        place[t], last = last, last - 1
+        open_merges.extend(int(c) - p for c in tree.merges[t] if c >= p)
+    renumber = np.concatenate([np.arange(p), p + place])
+    merges = np.zeros_like(tree.merges)
+    merges[place] = renumber[tree.merges]
+    convexity = tree.convexity.copy()
+    convexity[renumber] = tree.convexity
+    crease = np.zeros_like(tree.crease)
+    crease[place] = tree.crease
+    return MergeTree(merges=merges, convexity=convexity, crease=crease, n_auto=tree.n_auto)
 
 
 def tree_from_merges(merge: MergeTree, n_pieces: int,
