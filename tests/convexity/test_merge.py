@@ -73,6 +73,7 @@ def test_size_order_splits_off_the_smallest_cluster_first():
 
 
 def test_size_order_leaves_the_automatic_parts_alone(dumbbell):
+    """The split order changes only the levels finer than the automatic count."""
     options = {order: ConvexityOptions(**FAST, split_order=order) for order in ("score", "size")}
     runs = {order: convexity_decomposition(dumbbell.points, dumbbell.normals, options[order], random_state=0)
             for order in options}
@@ -103,6 +104,32 @@ def test_merge_stops_at_a_concave_crease_even_when_convex():
     assert tree.crease[-1] == pytest.approx(0.9)
     # Without the crease cue the whole thing is one convex part.
     assert merge_pieces(np.repeat([0, 1, 2, 3], 2), vis, graph, crease, MergeRule(kappa=1.0)).n_auto == 1
+
+
+def test_a_boundary_as_creased_as_its_faceted_sides_is_crease_free():
+    """Two sides of a wall that cannot see each other, every edge inside each creased 0.03.
+
+    Their boundary's crease, 0.05, is above ``crease_free`` (0.02) but below three times the
+    crease inside them, or than three times ``crease_free`` where that is less (0.06): with
+    ``crease_free_ratio=3`` they are one part. Smooth sides with the same boundary crease (a
+    real, if faint, crease between two smooth parts) stay apart.
+    """
+    blind = np.kron(np.eye(2, dtype=bool), np.ones((4, 4), bool))
+    two = np.repeat([0, 1], 4)
+    rows = np.array([0, 1, 2, 4, 5, 6, 3])
+    values = np.array([0.03] * 6 + [0.05])
+    faceted = csr_array((values, (rows, rows + 1)), shape=(8, 8))
+    faceted = csr_array(faceted + faceted.T)
+    smooth = csr_array((np.array([0.05, 0.05]), (np.array([3, 4]), np.array([4, 3]))), shape=(8, 8))
+    assert merge_pieces(two, blind, _chain(8), faceted, MergeRule(crease_free_ratio=None)).n_auto == 2
+    assert merge_pieces(two, blind, _chain(8), faceted, MergeRule(crease_free_ratio=1.5)).n_auto == 2
+    tree = merge_pieces(two, blind, _chain(8), faceted, MergeRule(crease_free_ratio=3.0))
+    assert tree.n_auto == 1 and tree.crease[0] == pytest.approx(0.05)
+    assert merge_pieces(two, blind, _chain(8), smooth, MergeRule(crease_free_ratio=3.0)).n_auto == 2
+    # Noise creases every edge (0.1 inside, 0.08 on the boundary): the threshold stops at 3 x 0.02.
+    noisy = csr_array((np.array([0.1] * 6 + [0.08]), (rows, rows + 1)), shape=(8, 8))
+    noisy = csr_array(noisy + noisy.T)
+    assert merge_pieces(two, blind, _chain(8), noisy, MergeRule(crease_free_ratio=3.0)).n_auto == 2
 
 
 def test_merge_stops_at_weak_convexity():

@@ -107,6 +107,10 @@ class ConvexityOptions(MethodOptions):
         1.5, Interval(float, 1.0, allow_none=True),
         "the same for the crease-free merges (two sides of one wall are equally thick); "
         "none: thickness_ratio")
+    crease_free_ratio: float | None = option(
+        3.0, Interval(float, 1.0, allow_none=True),
+        "boundaries creased less than this multiple of the crease inside the two parts (at most "
+        "of crease_free) merge as crease free too (a faceted wall); none: crease_free alone")
     sigma: float = option(0.5, Interval(float, 1e-9), "width of the over-segmentation's distance kernel, a "
                           "fraction of the mean distance", symbol="σ")
     geodesic_weight: float = option(0.5, Interval(float, 0.0, 1.0),
@@ -127,7 +131,8 @@ class ConvexityOptions(MethodOptions):
         return MergeRule(tau=self.tau, kappa=self.kappa, crease_free=self.crease_free, measure=self.measure,
                          thickness_ratio=self.thickness_ratio,
                          crease_free_thickness_ratio=self.crease_free_thickness_ratio,
-                         split_order=self.split_order)
+                         split_order=self.split_order,
+                         crease_free_ratio=self.crease_free_ratio)
 
 
 def convexity_decomposition(
@@ -335,7 +340,9 @@ def _pieces_and_merges(samples: _Samples, grid: OccupancyGrid, options: Convexit
     vectors = spectral_embedding(samples.visibility, samples.distances, n_pieces=n_pieces,
                                  sigma=options.sigma)
     radius = None if options.thickness_ratio is None else grid.inner_radius(samples.points, samples.normals)
-    rule = replace(options.merge_rule, crease_free=0.0) if plate else options.merge_rule
+    rule = options.merge_rule
+    if plate:
+        rule = replace(rule, crease_free=0.0, crease_free_ratio=None)
     visible = samples.visibility.astype(np.float64)  # once for every run's tables
     runs, parts = [], []
     for seed in rng.integers(2**31 - 1, size=options.n_runs):

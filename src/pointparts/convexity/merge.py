@@ -183,6 +183,12 @@ class MergeRule:
         Which allowed merges are undone first when more parts than :attr:`MergeTree.n_auto`
         are asked for: the last made (the lowest scores), or those whose two clusters have the
         smallest product of sizes (a wrong cut then separates the fewest pairs of samples).
+    crease_free_ratio : float or None, default=3.0
+        A boundary whose mean crease is below this multiple of the mean crease inside the two
+        clusters, or of ``crease_free`` where that is less, is crease free too (a faceted wall
+        creases its own pieces as much as their boundary; depth noise, which creases every edge,
+        cannot raise the threshold past ``crease_free_ratio · crease_free``); None:
+        ``crease_free`` alone.
     """
 
     tau: float = 0.9
@@ -193,6 +199,7 @@ class MergeRule:
     thickness_ratio: float | None = None
     crease_free_thickness_ratio: float | None = None
     split_order: str = "size"
+    crease_free_ratio: float | None = 3.0
 
     def __post_init__(self) -> None:
         check_float(self.tau, name="tau", low=0.0, high=1.0)
@@ -201,13 +208,13 @@ class MergeRule:
         check_float(self.crease_weight, name="crease_weight", low=0.0)
         check_option(self.measure, ("union", "cross"), name="measure")
         check_option(self.split_order, ("score", "size"), name="split_order")
-        for name in ("thickness_ratio", "crease_free_thickness_ratio"):
+        for name in ("thickness_ratio", "crease_free_thickness_ratio", "crease_free_ratio"):
             if getattr(self, name) is not None:
                 check_float(getattr(self, name), name=name, low=1.0)
 
 
 class _MergeState:
-    """Per-cluster tables of the greedy merge: sizes, visible pairs, cut edges and creases."""
+    """Per-cluster tables of the greedy merge: sizes, visible pairs, cut and inner edges, their creases."""
 
     def __init__(self, pieces: np.ndarray, visibility: np.ndarray, graph: csr_array, crease: csr_array,
                  log_radius: np.ndarray | None) -> None:
@@ -231,6 +238,10 @@ class _MergeState:
         self.crease_sum = np.zeros((total, total))
         np.add.at(self.edges, (a[cut], b[cut]), 1.0)
         np.add.at(self.crease_sum, (a[cut], b[cut]), ang[cut])
+        self.inner_edges = np.zeros(total)
+        self.inner_crease = np.zeros(total)
+        np.add.at(self.inner_edges, a[~cut], 1.0)
+        np.add.at(self.inner_crease, a[~cut], ang[~cut])
         self.alive = np.zeros(total, dtype=bool)
         self.alive[:p] = True
         self.convexity = np.zeros(total)
@@ -254,6 +265,11 @@ class _MergeState:
         np.fill_diagonal(score, -np.inf)
         convex = (union >= rule.tau) & (crease <= rule.kappa)
         uncreased = crease < rule.crease_free
+        if rule.crease_free_ratio is not None:
+            inner_edges, inner_crease = self.inner_edges[ids], self.inner_crease[ids]
+            inner = ((inner_crease[:, None] + inner_crease[None, :])
+                     / np.maximum(inner_edges[:, None] + inner_edges[None, :], 1.0))
+            uncreased |= crease < rule.crease_free_ratio * np.minimum(inner, rule.crease_free)
         if rule.thickness_ratio is not None:
             mean_log = self.log_radius[ids] / size
             ratio = np.abs(mean_log[:, None] - mean_log[None, :])
@@ -268,6 +284,8 @@ class _MergeState:
     def merge(self, i: int, j: int, new: int) -> None:
         """Make cluster ``new`` of clusters ``i`` and ``j``."""
         self.size[new] = self.size[i] + self.size[j]
+        for inner, between in ((self.inner_edges, self.edges), (self.inner_crease, self.crease_sum)):
+            inner[new] = inner[i] + inner[j] + between[i, j] + between[j, i]
         self.log_radius[new] = self.log_radius[i] + self.log_radius[j]
         vis = self.vis
         vis[new, :] = vis[i, :] + vis[j, :]
@@ -366,15 +384,15 @@ def _smallest_splits_first(tree: MergeTree, size: np.ndarray) -> MergeTree:
     """
     p = len(size)
     n_allowed = p - tree.n_auto
-    total = np.concatenate([size, np.zeros(max(p - 1, 0))])
+    cluster_size = np.concatenate([size, np.zeros(max(p - 1, 0))])
     for t, (i, j) in enumerate(tree.merges):
-        total[p + t] = total[i] + total[j]
-    made_by = set(range(n_allowed))
+        cluster_size[p + t] = cluster_size[i] + cluster_size[j]
+    roots = set(range(n_allowed))  # the allowed merges that made the n_auto clusters
     for t in range(n_allowed):
-        made_by.difference_update(int(c) - p for c in tree.merges[t] if c >= p)
-    open_merges, place, last = sorted(made_by), np.arange(p - 1), n_allowed - 1
+        roots.difference_update(int(c) - p for c in tree.merges[t] if c >= p)
+    open_merges, place, last = sorted(roots), np.arange(p - 1), n_allowed - 1
     while open_merges:
-        products = [total[tree.merges[t][0]] * total[tree.merges[t][1]] for t in open_merges]
+        products = [cluster_size[tree.merges[t][0]] * cluster_size[tree.merges[t][1]] for t in open_merges]
         t = open_merges.pop(int(np.argmin(products)))
         place[t], last = last, last - 1
         open_merges.extend(int(c) - p for c in tree.merges[t] if c >= p)
