@@ -56,7 +56,7 @@ def test_size_order_splits_off_the_smallest_cluster_first():
     merges = np.array([[2, 3], [0, 1], [4, 5]])  # clusters 4 = {2, 3}, 5 = {0, 1}, 6 = all
     tree = MergeTree(merges=merges, convexity=np.array([1, 1, 1, 1, 0.95, 0.98, 0.93]),
                      crease=np.array([0.01, 0.02, 0.03]), n_auto=1)
-    by_size = _smallest_splits_first(tree, np.bincount(pieces).astype(float))
+    by_size = _smallest_splits_first(tree, np.array([10.0, 10, 1, 10, 11, 20, 31]))
 
     def parts(t, k):
         parent, _, cluster = tree_from_merges(t, 4, k)

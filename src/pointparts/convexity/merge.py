@@ -370,23 +370,20 @@ def merge_pieces(pieces: np.ndarray, visibility: np.ndarray, graph: csr_array, c
         state.merge(i, j, p + t)
     n_auto = 1 if n_auto is None else n_auto
     tree = MergeTree(merges=merges, convexity=state.convexity, crease=creases, n_auto=n_auto)
-    return _smallest_splits_first(tree, state.size[:p]) if rule.split_order == "size" else tree
+    return _smallest_splits_first(tree, state.size) if rule.split_order == "size" else tree
 
 
-def _smallest_splits_first(tree: MergeTree, size: np.ndarray) -> MergeTree:
+def _smallest_splits_first(tree: MergeTree, cluster_size: np.ndarray) -> MergeTree:
     """Reorder the allowed merges so that the one with the smallest product of sizes is undone first.
 
-    ``size`` (p,) is the pieces' sizes. The allowed merges (the first ``p - n_auto``) build a
-    forest under the ``n_auto`` clusters; going down from those, the open merge whose two
-    clusters have the smallest product of sizes takes the latest place left, so every merge
-    still comes after the merges of its clusters. The merges after ``n_auto`` keep their
-    order; cluster ids are renumbered to the new order.
+    ``cluster_size`` (2p - 1,) is the size of every cluster of ``tree``. The allowed merges (the
+    first ``p - n_auto``) build a forest under the ``n_auto`` clusters; going down from those,
+    the open merge whose two clusters have the smallest product of sizes takes the latest place
+    left, so every merge still comes after the merges of its clusters. The merges after
+    ``n_auto`` keep their order; cluster ids are renumbered to the new order.
     """
-    p = len(size)
+    p = len(tree.merges) + 1
     n_allowed = p - tree.n_auto
-    cluster_size = np.concatenate([size, np.zeros(max(p - 1, 0))])
-    for t, (i, j) in enumerate(tree.merges):
-        cluster_size[p + t] = cluster_size[i] + cluster_size[j]
     roots = set(range(n_allowed))  # the allowed merges that made the n_auto clusters
     for t in range(n_allowed):
         roots.difference_update(int(c) - p for c in tree.merges[t] if c >= p)

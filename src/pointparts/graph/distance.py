@@ -224,8 +224,7 @@ def _chord_kinks(graph: csr_array, index: np.ndarray, points: np.ndarray, normal
     near = read[near.reshape(len(start), steps + 1)]
     near[:, 0], near[:, -1] = start, end
     a, b = near[:, :-1].ravel(), near[:, 1:].ravel()
-    cos = np.clip(np.einsum("ij,ij->i", normals[a], normals[b]), -1.0, 1.0)
-    kink = np.where(is_concave(points[a], normals[a], points[b], normals[b], rule="sum"), 1.0 - cos, 0.0)
+    kink, _ = _angular_distances(points, normals, a, b, eta_convex=0.0, concavity="sum")
     kink = np.where(kink >= floor, kink, 0.0).reshape(len(start), steps).max(axis=1)
     return csr_array((kink[edge_pair], (coo.row, coo.col)), shape=graph.shape)
 
