@@ -155,6 +155,18 @@ def query_threads() -> int:
     return int(value) if value.isdigit() and int(value) > 0 else -1
 
 
+def one_blas_thread() -> Any:
+    """Context in which BLAS (numpy's and scipy's OpenBLAS) runs on one thread, by ``threadpoolctl``.
+
+    The methods' matrix products are small (a thousand samples): OpenBLAS's threads, which spin
+    between calls, made the spectral step 10 times slower on a loaded 2-core machine and take
+    cores from the method's own threads; the values are the same (docs/PERFORMANCE.md).
+    """
+    from threadpoolctl import threadpool_limits
+
+    return threadpool_limits(limits=1, user_api="blas")
+
+
 def thread_count() -> int:
     """:func:`query_threads` as a count (≥ 1): every core this process may run on stands for -1.
 

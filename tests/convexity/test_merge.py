@@ -6,12 +6,19 @@ import warnings
 
 import numpy as np
 import pytest
+from scipy.cluster.vq import kmeans2
 from scipy.sparse import csr_array
 
 from pointparts import ConvexityOptions, PartDecomposer, datasets, decompose
 from pointparts.convexity import MergeRule, convexity_decomposition, merge_pieces, over_segment
 from pointparts.convexity._pipeline import _medoid
-from pointparts.convexity.merge import MergeTree, _smallest_splits_first, piece_leaves, tree_from_merges
+from pointparts.convexity.merge import (
+    MergeTree,
+    _plus_plus_start,
+    _smallest_splits_first,
+    piece_leaves,
+    tree_from_merges,
+)
 from pointparts.errors import InvalidInputError, NotClosedError, PointpartsWarning
 from pointparts.evaluation import rand_index_error
 from pointparts.result import relabel_sequential
@@ -29,6 +36,17 @@ def test_over_segment_follows_visibility_blocks():
     dist = np.abs(np.subtract.outer(np.arange(18.0), np.arange(18.0)))
     pieces = over_segment(vis, dist, _chain(18), n_pieces=3)
     assert rand_index_error(pieces, np.repeat([0, 1, 2], 6)) == 0.0
+
+
+@pytest.mark.parametrize("s, k", [(40, 3), (700, 12), (2500, 24)])
+def test_plus_plus_start_draws_scipys_centres(s, k):
+    rng = np.random.default_rng(s)
+    vectors = rng.normal(size=(s, k))
+    vectors /= np.linalg.norm(vectors, axis=1, keepdims=True)
+    for seed in rng.integers(2**31 - 1, size=5):
+        ours = kmeans2(vectors, _plus_plus_start(vectors, k, int(seed)), minit="matrix")
+        theirs = kmeans2(vectors, k, minit="++", seed=int(seed))
+        assert np.array_equal(ours[0], theirs[0]) and np.array_equal(ours[1], theirs[1])
 
 
 def test_piece_leaves_undo_the_last_merges():

@@ -21,6 +21,7 @@ from .._validation import (
     check_normals,
     check_points,
     check_run,
+    one_blas_thread,
     query_threads,
     unit_frame,
 )
@@ -216,12 +217,21 @@ def run(points: np.ndarray, normals: np.ndarray, options: ConvexityOptions, *, n
         viewpoint: np.ndarray | None = None) -> Decomposition:
     """The method on valid input in the unit frame (the registry's entry; see :class:`pointparts.Method`).
 
-    ``n_jobs`` and ``colors`` are not read: the method has no parallel stage and no colour cue.
+    ``n_jobs`` and ``colors`` are not read: the method has no parallel stage and no colour cue;
+    BLAS runs on one thread (``one_blas_thread``).
     ``viewpoint`` (n, 3), the sensor position of every point, or None: a cloud that encloses
     no volume is carved along its sensor rays (:mod:`.carving`), from these viewpoints or
     from one estimated.
     """
-    stage = stage or (lambda name: nullcontext())
+    with one_blas_thread():
+        return _run(points, normals, options, n_parts=n_parts, max_depth=max_depth, boundary=boundary,
+                    rng=rng, stage=stage or (lambda name: nullcontext()), viewpoint=viewpoint)
+
+
+def _run(points: np.ndarray, normals: np.ndarray, options: ConvexityOptions, *, n_parts: int | None,
+         max_depth: int | None, boundary: str, rng: np.random.Generator, stage: Callable[[str], Any],
+         viewpoint: np.ndarray | None) -> Decomposition:
+    """:func:`run` with BLAS on one thread."""
     all_points, all_normals, keep = points, normals, None
     if len(points) > options.max_points:
         keep = random_subset(points, options.max_points, rng)

@@ -17,6 +17,7 @@ from scipy.cluster.vq import kmeans2
 from scipy.sparse import csr_array
 from scipy.sparse.csgraph import connected_components
 from scipy.sparse.linalg import eigsh
+from scipy.spatial.distance import cdist
 
 from .._validation import (
     check_float,
@@ -102,8 +103,24 @@ def spectral_embedding(visibility: np.ndarray, distances: np.ndarray, *, n_piece
 
 def kmeans_pieces(vectors: np.ndarray, graph: csr_array, *, seed: int) -> np.ndarray:
     """(s,) pieces 0..p-1: k-means (k-means++ start, ``seed``) of the (s, k) embedding, split connected."""
-    _, labels = kmeans2(vectors, vectors.shape[1], minit="++", seed=seed)
+    _, labels = kmeans2(vectors, _plus_plus_start(vectors, vectors.shape[1], seed), minit="matrix")
     return _connected_pieces(labels, graph)
+
+
+def _plus_plus_start(vectors: np.ndarray, k: int, seed: int) -> np.ndarray:
+    """(k, d) k-means++ centres of the (s, d) rows: the draws and centres of ``kmeans2(minit="++")``.
+
+    scipy's start recomputes the distances to every centre chosen so far at each step (k² s);
+    here each row keeps its squared distance to the nearest centre (k s), computed by the same
+    ``cdist``, so the values, the random draws and the centres are exactly scipy's.
+    """
+    rng = np.random.RandomState(seed)  # what kmeans2 makes of an integer seed
+    chosen = [rng.randint(len(vectors))]
+    nearest = cdist(vectors[chosen], vectors, metric="sqeuclidean")[0]
+    for _ in range(1, k):
+        chosen.append(int(np.searchsorted((nearest / nearest.sum()).cumsum(), rng.uniform())))
+        np.minimum(nearest, cdist(vectors[chosen[-1:]], vectors, metric="sqeuclidean")[0], out=nearest)
+    return vectors[chosen]
 
 
 def _connected_pieces(labels: np.ndarray, graph: csr_array, min_size: int = 3) -> np.ndarray:
@@ -229,7 +246,7 @@ class _MergeState:
         if log_radius is not None:
             self.log_radius[:p] = log_radius @ onehot
         self.vis = np.zeros((total, total))
-        self.vis[:p, :p] = onehot.T @ (np.asarray(visibility, dtype=np.float64) @ onehot)
+        self.vis[:p, :p] = _pair_counts(visibility, pieces, p)
         coo = csr_array(graph).tocoo()
         ang = np.asarray(csr_array(crease)[coo.row, coo.col]).ravel()
         a, b = pieces[coo.row], pieces[coo.col]
@@ -250,16 +267,17 @@ class _MergeState:
     def candidates(self, rule: MergeRule) -> tuple[np.ndarray, ...]:
         """Alive ids, and for every pair of them: score, crease, adjacency and whether the rule allows it."""
         ids = np.flatnonzero(self.alive)
-        sub_vis = self.vis[np.ix_(ids, ids)]
+        pairs = np.ix_(ids, ids)
+        sub_vis = self.vis[pairs]
         diag = np.diag(sub_vis)
         size = self.size[ids]
         pair_size = size[:, None] + size[None, :]
         every_pair = (diag[:, None] + diag[None, :] + 2.0 * sub_vis) / pair_size**2
         union = every_pair if rule.measure == "union" else sub_vis / np.maximum(np.outer(size, size), 1.0)
-        n_edges = self.edges[np.ix_(ids, ids)]
+        n_edges = self.edges[pairs]
         n_edges = n_edges + n_edges.T
         adjacent = n_edges > 0
-        sub_crease = self.crease_sum[np.ix_(ids, ids)]
+        sub_crease = self.crease_sum[pairs]
         crease = np.where(adjacent, (sub_crease + sub_crease.T) / np.maximum(n_edges, 1.0), np.inf)
         score = union - rule.crease_weight * np.where(adjacent, crease, 0.0)
         np.fill_diagonal(score, -np.inf)
@@ -298,6 +316,23 @@ class _MergeState:
         self.convexity[new] = vis[new, new] / self.size[new] ** 2
         self.alive[[i, j]] = False
         self.alive[new] = True
+
+
+def _pair_counts(visibility: np.ndarray, pieces: np.ndarray, p: int) -> np.ndarray:
+    """(p, p) float64: the visible sample pairs between every two pieces (the (s, s) matrix summed).
+
+    Summed by ``reduceat`` over the samples sorted by piece: exact, like the one-hot product it
+    replaces, and a few milliseconds where the matrix product on BLAS threads took 50 to 100 on
+    a loaded machine.
+    """
+    counts = np.bincount(pieces, minlength=p)
+    present = np.flatnonzero(counts)
+    order = np.argsort(pieces, kind="stable")
+    starts = np.cumsum(counts[present]) - counts[present]
+    rows = np.add.reduceat(np.asarray(visibility)[order], starts, axis=0, dtype=np.float64)
+    table = np.zeros((p, p))
+    table[np.ix_(present, present)] = np.add.reduceat(rows[:, order], starts, axis=1)
+    return table
 
 
 def merge_pieces(pieces: np.ndarray, visibility: np.ndarray, graph: csr_array, crease: csr_array,
