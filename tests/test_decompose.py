@@ -221,3 +221,31 @@ def test_one_call_checks_the_arrays_once(monkeypatch, method, given):
     result = decompose(shape.points, shape.normals if given else None, method=method, n_jobs=1)
     assert result.n_parts >= 2
     assert names == (["points", "normals"] if given else ["points"])
+
+
+@pytest.mark.parametrize("method, stage", [("convexity", "pointparts.convexity._pipeline.spectral_embedding"),
+                                           ("fuzzy", "pointparts.fuzzy._pipeline.build_hierarchy")])
+def test_methods_run_blas_on_one_thread(monkeypatch, method, stage):
+    """Inside a method BLAS has one thread (its small products are slower on more); after it, as before."""
+    import importlib
+
+    import threadpoolctl
+
+    def blas_threads():
+        return [lib["num_threads"] for lib in threadpoolctl.threadpool_info() if lib["user_api"] == "blas"]
+
+    module_name, name = stage.rsplit(".", 1)
+    module = importlib.import_module(module_name)
+    original, seen = getattr(module, name), []
+
+    def recording(*args, **kwargs):
+        seen.append(blas_threads())
+        return original(*args, **kwargs)
+
+    monkeypatch.setattr(module, name, recording)
+    shape = datasets.dumbbell(1500, random_state=0)
+    with threadpoolctl.threadpool_limits(limits=2, user_api="blas"):  # as on a 2-core machine
+        before = blas_threads()
+        decompose(shape.points, shape.normals, method=method, n_jobs=1)
+        assert blas_threads() == before == [2] * len(before)
+    assert seen and all(threads == [1] * len(before) for threads in seen)

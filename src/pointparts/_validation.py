@@ -2,7 +2,8 @@
 
 from __future__ import annotations
 
-from collections.abc import Iterable
+import functools
+from collections.abc import Callable, Iterable
 from typing import Any
 
 import numpy as np
@@ -155,16 +156,22 @@ def query_threads() -> int:
     return int(value) if value.isdigit() and int(value) > 0 else -1
 
 
-def one_blas_thread() -> Any:
-    """Context in which BLAS (numpy's and scipy's OpenBLAS) runs on one thread, by ``threadpoolctl``.
+def one_blas_thread(function: Callable[..., Any]) -> Callable[..., Any]:
+    """Decorator: ``function`` runs with BLAS (numpy's, scipy's OpenBLAS) on one thread, by threadpoolctl.
 
     The methods' matrix products are small (a thousand samples): OpenBLAS's threads, which spin
     between calls, made the spectral step 10 times slower on a loaded 2-core machine and take
     cores from the method's own threads; the values are the same (docs/PERFORMANCE.md).
     """
-    from threadpoolctl import threadpool_limits
 
-    return threadpool_limits(limits=1, user_api="blas")
+    @functools.wraps(function)
+    def wrapped(*args: Any, **kwargs: Any) -> Any:
+        from threadpoolctl import threadpool_limits  # 40 ms: not at import
+
+        with threadpool_limits(limits=1, user_api="blas"):
+            return function(*args, **kwargs)
+
+    return wrapped
 
 
 def thread_count() -> int:

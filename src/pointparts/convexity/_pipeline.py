@@ -211,6 +211,7 @@ def convexity_decomposition(
                viewpoint=None if views is None else (views - centre) / scale)
 
 
+@one_blas_thread
 def run(points: np.ndarray, normals: np.ndarray, options: ConvexityOptions, *, n_parts: int | None,
         max_depth: int | None, boundary: str, rng: np.random.Generator, n_jobs: int | None = None,
         colors: np.ndarray | None = None, stage: Callable[[str], Any] | None = None,
@@ -218,20 +219,12 @@ def run(points: np.ndarray, normals: np.ndarray, options: ConvexityOptions, *, n
     """The method on valid input in the unit frame (the registry's entry; see :class:`pointparts.Method`).
 
     ``n_jobs`` and ``colors`` are not read: the method has no parallel stage and no colour cue;
-    BLAS runs on one thread (``one_blas_thread``).
+    BLAS runs on one thread (:func:`.._validation.one_blas_thread`).
     ``viewpoint`` (n, 3), the sensor position of every point, or None: a cloud that encloses
     no volume is carved along its sensor rays (:mod:`.carving`), from these viewpoints or
     from one estimated.
     """
-    with one_blas_thread():
-        return _run(points, normals, options, n_parts=n_parts, max_depth=max_depth, boundary=boundary,
-                    rng=rng, stage=stage or (lambda name: nullcontext()), viewpoint=viewpoint)
-
-
-def _run(points: np.ndarray, normals: np.ndarray, options: ConvexityOptions, *, n_parts: int | None,
-         max_depth: int | None, boundary: str, rng: np.random.Generator, stage: Callable[[str], Any],
-         viewpoint: np.ndarray | None) -> Decomposition:
-    """:func:`run` with BLAS on one thread."""
+    stage = stage or (lambda name: nullcontext())
     all_points, all_normals, keep = points, normals, None
     if len(points) > options.max_points:
         keep = random_subset(points, options.max_points, rng)

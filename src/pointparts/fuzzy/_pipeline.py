@@ -16,6 +16,7 @@ from .._validation import (
     check_normals,
     check_points,
     check_run,
+    one_blas_thread,
     unit_frame,
 )
 from ..graph.distance import _edge_distances
@@ -149,13 +150,15 @@ def fuzzy_decomposition(
                n_jobs=n_jobs, colors=colors)
 
 
+@one_blas_thread
 def run(points: np.ndarray, normals: np.ndarray, options: FuzzyOptions, *, n_parts: int | None,
         max_depth: int | None, boundary: str, rng: np.random.Generator, n_jobs: int | None = -1,
         colors: np.ndarray | None = None, stage: Callable[[str], Any] | None = None,
         viewpoint: np.ndarray | None = None) -> Decomposition:
     """The method on valid input in the unit frame (the registry's entry; see :class:`pointparts.Method`).
 
-    ``viewpoint`` is not read: the fuzzy method needs no inside.
+    ``viewpoint`` is not read: the fuzzy method needs no inside. BLAS runs on one thread
+    (:func:`.._validation.one_blas_thread`).
     """
     stage = stage or (lambda name: nullcontext())
     with stage("simplifying"):
