@@ -1,4 +1,4 @@
-"""``import pointparts`` and ``pointparts --version`` load no numerical library; the API is unchanged."""
+"""``import pointparts``, ``--version`` and the registry load no numerical library; the API is unchanged."""
 
 from __future__ import annotations
 
@@ -41,3 +41,28 @@ def test_every_public_name_resolves_to_its_object():
     assert pointparts.io is io and pointparts.evaluation is evaluation
     assert set(pointparts.METHODS) >= {"convexity", "fuzzy"}
     assert set(pointparts.__all__) <= set(dir(pointparts))
+
+
+def test_decompose_refuses_a_bad_file_before_loading_the_methods(tmp_path):
+    """The parser lists the methods' options from their declarations alone; scipy comes after reading."""
+    bad = tmp_path / "bad.ply"
+    bad.write_text("ply\nformat ascii 1.0\nelement vertex 2\nproperty float x\nend_header\n1\n")
+    for source in (tmp_path / "missing.ply", bad):
+        code = (f"from pointparts.cli import main\n"
+                f"assert main(['decompose', {str(source)!r}, '-o', {str(tmp_path / 'out.ply')!r}]) == 1")
+        loaded = _modules_after(code)
+        assert not loaded & {"scipy", "igl", "edt", "maxflow", "pointparts._decompose"}
+        assert {"pointparts.convexity._options", "pointparts.fuzzy._options"} <= loaded
+    assert not (tmp_path / "out.ply").exists()
+
+
+def test_the_registry_loads_without_the_methods_and_runs_them_when_called():
+    loaded = _modules_after("import pointparts\nassert set(pointparts.METHODS) == {'convexity', 'fuzzy'}")
+    assert not loaded & {"scipy", "pointparts.convexity._pipeline", "pointparts.fuzzy._pipeline"}
+    code = ("import sys, pointparts\n"
+            "from pointparts import METHODS, datasets\n"
+            "shape = datasets.dumbbell(800, random_state=0)\n"
+            "options = METHODS['convexity'].options(n_samples=300, resolution=48)\n"
+            "result = pointparts.decompose(shape.points, shape.normals, method=options)\n"
+            "assert result.params['method'] == 'convexity' and result.n_parts >= 2, result.n_parts\n")
+    assert "pointparts.convexity._pipeline" in _modules_after(code)

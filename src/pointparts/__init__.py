@@ -103,8 +103,9 @@ if TYPE_CHECKING:
 
 def __getattr__(name: str) -> Any:
     if name in _SOURCES:
-        if name == "METHODS":  # the registry is filled by importing the methods
-            importlib.import_module("._decompose", __name__)
+        if name == "METHODS":  # the registry is filled by importing the methods (their options only)
+            importlib.import_module(".convexity", __name__)
+            importlib.import_module(".fuzzy", __name__)
         value = getattr(importlib.import_module(_SOURCES[name], __name__), name)
     elif name in _SUBMODULES or name == "benchmark":  # benchmark: pointparts < 0.2 (now evaluation.psb)
         value = importlib.import_module(f".{name}", __name__)

@@ -22,7 +22,7 @@ from scipy.spatial import cKDTree
 from . import convexity as _convexity  # noqa: F401  (registers the method)
 from . import fuzzy as _fuzzy  # noqa: F401  (registers the method)
 from ._degenerate import distinct_points, flat_rank, single_part
-from ._options import METHODS, MethodOptions, resolve_method
+from ._options import METHODS, NORMALS_POLICIES, MethodOptions, resolve_method
 from ._validation import (
     MIN_POINTS,
     check_colors,
@@ -40,9 +40,6 @@ from .normals import _estimate_normals, _smooth_normals
 from .result import Decomposition
 
 __all__ = ["MIN_POINTS", "NORMALS_POLICIES", "PartDecomposer", "decompose"]
-
-NORMALS_POLICIES = ("auto", "use", "orient", "ignore")
-"""What decompose() does with given normals (see its ``normals_policy``)."""
 
 _MAX_SIGN_FLIPS = 0.005
 """Given normals are re-oriented when more of their tangent neighbour pairs than this disagree in sign."""

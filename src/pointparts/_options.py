@@ -12,6 +12,7 @@ with :func:`register_method`; :data:`METHODS` maps its name to a :class:`Method`
 from __future__ import annotations
 
 import dataclasses
+import importlib
 import warnings
 from collections.abc import Callable
 from dataclasses import dataclass, field, fields
@@ -21,8 +22,8 @@ import numpy as np
 
 from .errors import InvalidInputError
 
-__all__ = ["METHODS", "Boolean", "Interval", "Method", "MethodOptions", "OneOf", "option", "register_method",
-           "resolve_method"]
+__all__ = ["METHODS", "NORMALS_POLICIES", "Boolean", "Interval", "LazyRun", "Method", "MethodOptions",
+           "OneOf", "option", "register_method", "resolve_method"]
 
 _TRUE = ("true", "yes", "on", "1")
 _FALSE = ("false", "no", "off", "0")
@@ -239,8 +240,26 @@ class Method:
     summary: str
 
 
+@dataclass(frozen=True)
+class LazyRun:
+    """A method's ``run``, imported from ``module`` when first called.
+
+    A method package registers it, so that the registry and the options (the command line's
+    flags) load without the method's numerical libraries: ``pointparts decompose`` reads its
+    file, or refuses it, before scipy is imported.
+    """
+
+    module: str
+
+    def __call__(self, *args: Any, **kwargs: Any) -> Any:
+        return importlib.import_module(self.module).run(*args, **kwargs)
+
+
 METHODS: dict[str, Method] = {}
 """Registered methods by name."""
+
+NORMALS_POLICIES = ("auto", "use", "orient", "ignore")
+"""What decompose() does with given normals (see its ``normals_policy``)."""
 
 
 def register_method(method: Method) -> Method:

@@ -27,7 +27,8 @@ def _add_decompose_options(p: argparse.ArgumentParser, *, parts: bool = True) ->
 
     Each method's flags are made from the fields of its options class, so they cannot drift.
     """
-    from ._decompose import METHODS, NORMALS_POLICIES
+    from . import convexity, fuzzy  # noqa: F401  (register the methods: their options, not their code)
+    from ._options import METHODS, NORMALS_POLICIES
 
     g = p.add_argument_group("method")
     names = ", ".join(f"{name}: {m.summary}" for name, m in METHODS.items())
@@ -64,7 +65,7 @@ def _add_decompose_options(p: argparse.ArgumentParser, *, parts: bool = True) ->
 
 def _method_kwargs(args: argparse.Namespace) -> dict:
     """Keywords of :func:`pointparts.decompose` from the parsed command line."""
-    from ._decompose import METHODS
+    from ._options import METHODS
 
     chosen = METHODS[args.method].options
     given: dict[str, str] = {}

@@ -30,14 +30,32 @@ scans merged without their viewpoints): the method raises
 
 from __future__ import annotations
 
-from .._options import Method, register_method
-from ._pipeline import ConvexityOptions, convexity_decomposition, run
-from .inside import OccupancyGrid, occupancy_grid
-from .merge import MergeRule, MergeTree, merge_pieces, over_segment
-from .visibility import farthest_point_samples, visibility_matrix
+import importlib
+from typing import Any
+
+from .._options import LazyRun, Method, register_method
+from ._options import ConvexityOptions
 
 __all__ = ["ConvexityOptions", "MergeRule", "MergeTree", "OccupancyGrid", "convexity_decomposition",
            "farthest_point_samples", "merge_pieces", "occupancy_grid", "over_segment", "visibility_matrix"]
 
-register_method(Method(name="convexity", options=ConvexityOptions, run=run,
+_SOURCES = {"convexity_decomposition": "._pipeline", "OccupancyGrid": ".inside", "occupancy_grid": ".inside",
+            "MergeRule": ".merge", "MergeTree": ".merge", "merge_pieces": ".merge", "over_segment": ".merge",
+            "farthest_point_samples": ".visibility", "visibility_matrix": ".visibility"}
+"""Where each public name lives: imported when first used (the options need none of them)."""
+
+register_method(Method(name="convexity", options=ConvexityOptions, run=LazyRun(f"{__name__}._pipeline"),
                        summary="parts by weak convexity (lines of sight), concave creases and thickness"))
+
+
+def __getattr__(name: str) -> Any:
+    if name not in _SOURCES:
+        msg = f"module {__name__!r} has no attribute {name!r}"
+        raise AttributeError(msg)
+    value = getattr(importlib.import_module(_SOURCES[name], __name__), name)
+    globals()[name] = value
+    return value
+
+
+def __dir__() -> list[str]:
+    return sorted({*globals(), *__all__})

@@ -15,7 +15,6 @@ from scipy.sparse.csgraph import dijkstra
 from scipy.spatial import cKDTree
 
 from .._degenerate import flat_rank, plane_normal
-from .._options import Interval, MethodOptions, OneOf, option
 from .._validation import (
     MIN_POINTS,
     check_normals,
@@ -32,6 +31,7 @@ from ..graph.geodesic import geodesic_distances
 from ..graph.neighborhood import _knn_graph, symmetrize
 from ..result import Decomposition, PartTree, relabel_sequential, subtree_sizes
 from ..sampling import random_subset
+from ._options import ConvexityOptions
 from .carving import (
     carved_grid,
     estimate_viewpoint,
@@ -42,7 +42,6 @@ from .carving import (
 )
 from .inside import OccupancyGrid, _occupancy_grid
 from .merge import (
-    MergeRule,
     MergeTree,
     kmeans_pieces,
     limit_depth,
@@ -69,71 +68,6 @@ _BAND_NEIGHBOURS = 32
 
 _MAX_HIDDEN = 0.1
 """An open cloud with more of its points hidden from its estimated viewpoint is not one view."""
-
-
-@dataclass(frozen=True)
-class ConvexityOptions(MethodOptions):
-    """Options of ``method="convexity"`` (weak convexity + creases + thickness).
-
-    The paper symbols of the criteria: τ (``tau``), κ (``kappa``), σ (``sigma``); the
-    over-segmentation's distance weighs its geodesic term by ``geodesic_weight`` (the role of
-    the paper's δ, with its own value). Names before 0.2: ``smooth`` (now ``crease_free``),
-    ``thickness`` (``thickness_ratio``), ``smooth_thickness`` (``crease_free_thickness_ratio``),
-    ``delta`` (``geodesic_weight``).
-    """
-
-    method = "convexity"
-    renamed = {"smooth": "crease_free", "thickness": "thickness_ratio",
-               "smooth_thickness": "crease_free_thickness_ratio", "delta": "geodesic_weight"}
-
-    n_samples: int = option(1000, Interval(int, 10), "farthest-point samples whose visibility is computed")
-    resolution: int = option(128, Interval(int, 4), "cells along the longest side of the occupancy grid")
-    n_pieces: int = option(24, Interval(int, 1), "pieces of the over-segmentation (at least n_parts + 4)")
-    n_runs: int = option(9, Interval(int, 1), "k-means runs of the over-segmentation, each merged; the run "
-                         "whose parts agree most with the others' is kept")
-    tau: float = option(0.9, Interval(float, 0.0, 1.0), "weak-convexity threshold of a merge (visible pairs)",
-                        symbol="τ")
-    kappa: float = option(0.2, Interval(float, 0.0),
-                          "largest mean concave angular distance along a boundary a merge may cross",
-                          symbol="κ")
-    crease_free: float = option(0.02, Interval(float, 0.0),
-                                "boundaries whose mean concave angular distance is below this merge even "
-                                "when their union is not weakly convex (two sides of a wall)")
-    measure: str = option("cross", OneOf(("cross", "union")),
-                          "visible pairs between the two parts, or within their union")
-    thickness_ratio: float | None = option(2.0, Interval(float, 1.0, allow_none=True),
-                                           "largest ratio of inner radii a merge may join; none: no "
-                                           "thickness cue")
-    crease_free_thickness_ratio: float | None = option(
-        1.5, Interval(float, 1.0, allow_none=True),
-        "the same for the crease-free merges (two sides of one wall are equally thick); "
-        "none: thickness_ratio")
-    crease_free_ratio: float | None = option(
-        3.0, Interval(float, 1.0, allow_none=True),
-        "boundaries creased less than this multiple of the crease inside the two parts (at most "
-        "of crease_free) merge as crease free too (a faceted wall); none: crease_free alone")
-    sigma: float = option(0.5, Interval(float, 1e-9), "width of the over-segmentation's distance kernel, a "
-                          "fraction of the mean distance", symbol="σ")
-    geodesic_weight: float = option(0.5, Interval(float, 0.0, 1.0),
-                                    "weight of the geodesic term in the over-segmentation's distance")
-    min_kink: float | None = option(0.3, Interval(float, 0.0, 2.0, allow_none=True),
-                                    "smallest concave kink between neighbouring points that creases the "
-                                    "samples' graph (a step narrower than their spacing); none: the "
-                                    "samples' own normals only")
-    split_order: str = option("size", OneOf(("score", "size")),
-                              "with more parts than the merge criterion gives, undo first the merges "
-                              "made last, or those joining the smallest pair of clusters")
-    max_points: int = option(50_000, Interval(int, MIN_POINTS),
-                             "a larger cloud is decomposed on a random subset of this many points")
-
-    @property
-    def merge_rule(self) -> MergeRule:
-        """The merge criteria of these options."""
-        return MergeRule(tau=self.tau, kappa=self.kappa, crease_free=self.crease_free, measure=self.measure,
-                         thickness_ratio=self.thickness_ratio,
-                         crease_free_thickness_ratio=self.crease_free_thickness_ratio,
-                         split_order=self.split_order,
-                         crease_free_ratio=self.crease_free_ratio)
 
 
 def convexity_decomposition(
