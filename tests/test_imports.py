@@ -66,3 +66,19 @@ def test_the_registry_loads_without_the_methods_and_runs_them_when_called():
             "result = pointparts.decompose(shape.points, shape.normals, method=options)\n"
             "assert result.params['method'] == 'convexity' and result.n_parts >= 2, result.n_parts\n")
     assert "pointparts.convexity._pipeline" in _modules_after(code)
+
+
+def test_the_method_packages_public_names_are_their_objects_after_a_run():
+    """A submodule imported by the pipeline must not shadow a public name (``fuzzy.simplify``)."""
+    import types
+
+    from pointparts import convexity, datasets, fuzzy
+
+    shape = datasets.dumbbell(600, random_state=0)
+    for method in ("convexity", "fuzzy"):
+        pointparts.decompose(shape.points, shape.normals, method=method, n_jobs=1)
+    for package in (convexity, fuzzy):
+        for name in package.__all__:
+            assert not isinstance(getattr(package, name), types.ModuleType), f"{package.__name__}.{name}"
+        assert set(package.__all__) <= set(dir(package))
+

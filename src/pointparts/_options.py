@@ -13,6 +13,7 @@ from __future__ import annotations
 
 import dataclasses
 import importlib
+import sys
 import warnings
 from collections.abc import Callable
 from dataclasses import dataclass, field, fields
@@ -23,7 +24,7 @@ import numpy as np
 from .errors import InvalidInputError
 
 __all__ = ["METHODS", "NORMALS_POLICIES", "Boolean", "Interval", "LazyRun", "Method", "MethodOptions",
-           "OneOf", "option", "register_method", "resolve_method"]
+           "OneOf", "lazy_exports", "option", "register_method", "resolve_method"]
 
 _TRUE = ("true", "yes", "on", "1")
 _FALSE = ("false", "no", "off", "0")
@@ -253,6 +254,25 @@ class LazyRun:
 
     def __call__(self, *args: Any, **kwargs: Any) -> Any:
         return importlib.import_module(self.module).run(*args, **kwargs)
+
+
+def lazy_exports(package: str, sources: dict[str, str],
+                 names: list[str]) -> tuple[Callable[[str], Any], Callable[[], list[str]]]:
+    """A method package's module ``__getattr__`` and ``__dir__``: each public name is imported from
+    its module (``sources``: name -> relative module) when first used, then kept."""
+
+    def __getattr__(name: str) -> Any:
+        if name not in sources:
+            msg = f"module {package!r} has no attribute {name!r}"
+            raise AttributeError(msg)
+        value = getattr(importlib.import_module(sources[name], package), name)
+        setattr(sys.modules[package], name, value)
+        return value
+
+    def __dir__() -> list[str]:
+        return sorted({*vars(sys.modules[package]), *names})
+
+    return __getattr__, __dir__
 
 
 METHODS: dict[str, Method] = {}

@@ -30,10 +30,7 @@ scans merged without their viewpoints): the method raises
 
 from __future__ import annotations
 
-import importlib
-from typing import Any
-
-from .._options import LazyRun, Method, register_method
+from .._options import LazyRun, Method, lazy_exports, register_method
 from ._options import ConvexityOptions
 
 __all__ = ["ConvexityOptions", "MergeRule", "MergeTree", "OccupancyGrid", "convexity_decomposition",
@@ -48,14 +45,4 @@ register_method(Method(name="convexity", options=ConvexityOptions, run=LazyRun(f
                        summary="parts by weak convexity (lines of sight), concave creases and thickness"))
 
 
-def __getattr__(name: str) -> Any:
-    if name not in _SOURCES:
-        msg = f"module {__name__!r} has no attribute {name!r}"
-        raise AttributeError(msg)
-    value = getattr(importlib.import_module(_SOURCES[name], __name__), name)
-    globals()[name] = value
-    return value
-
-
-def __dir__() -> list[str]:
-    return sorted({*globals(), *__all__})
+__getattr__, __dir__ = lazy_exports(__name__, _SOURCES, __all__)

@@ -8,11 +8,9 @@ boundaries (:mod:`pointparts.fuzzy.hierarchy`); :func:`fuzzy_decomposition` runs
 
 from __future__ import annotations
 
-import importlib
-from typing import Any
-
-from .._options import LazyRun, Method, register_method
+from .._options import LazyRun, Method, lazy_exports, register_method
 from ._options import FuzzyOptions
+from .simplify import BaseSet, simplify  # numpy only; and the name is the function, not the module
 
 __all__ = ["BaseHierarchy", "BaseSet", "FuzzyOptions", "FuzzyPartition", "SplitOptions", "build_hierarchy",
            "choose_representatives", "fuzzy_decomposition", "fuzzy_partition", "memberships", "simplify"]
@@ -20,21 +18,11 @@ __all__ = ["BaseHierarchy", "BaseSet", "FuzzyOptions", "FuzzyPartition", "SplitO
 _SOURCES = {"fuzzy_decomposition": "._pipeline", "FuzzyPartition": ".clustering",
             "choose_representatives": ".clustering", "fuzzy_partition": ".clustering",
             "memberships": ".clustering", "BaseHierarchy": ".hierarchy", "SplitOptions": ".hierarchy",
-            "build_hierarchy": ".hierarchy", "BaseSet": ".simplify", "simplify": ".simplify"}
+            "build_hierarchy": ".hierarchy"}
 """Where each public name lives: imported when first used (the options need none of them)."""
 
 register_method(Method(name="fuzzy", options=FuzzyOptions, run=LazyRun(f"{__name__}._pipeline"),
                        summary="the paper's hierarchical fuzzy clustering and cuts (Laga et al. 2005)"))
 
 
-def __getattr__(name: str) -> Any:
-    if name not in _SOURCES:
-        msg = f"module {__name__!r} has no attribute {name!r}"
-        raise AttributeError(msg)
-    value = getattr(importlib.import_module(_SOURCES[name], __name__), name)
-    globals()[name] = value
-    return value
-
-
-def __dir__() -> list[str]:
-    return sorted({*globals(), *__all__})
+__getattr__, __dir__ = lazy_exports(__name__, _SOURCES, __all__)
