@@ -44,6 +44,9 @@ _DISTANCE = 2.5
 _OVERSHOOT = 1.15
 """Rays cast per wanted hit, beyond the hit rate a coarse first grid measures."""
 
+_RAY_BATCH = 1000
+"""Rays cast at once (:func:`_cast`): bounds the pure ray back-end's memory."""
+
 
 @dataclass(frozen=True)
 class ScanSettings:
@@ -110,15 +113,26 @@ def random_viewpoint(vertices: np.ndarray, rng: np.random.Generator) -> np.ndarr
 
 
 def _cast(mesh: Any, origin: np.ndarray, directions: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """First hits of rays from ``origin``: locations (h, 3), ray index (h,), face index (h,)."""
-    origins = np.broadcast_to(origin, directions.shape)
-    try:
-        locations, ray, face = mesh.ray.intersects_location(origins, directions, multiple_hits=False)
-    except (ImportError, ModuleNotFoundError) as exc:
-        msg = (f"casting rays needs trimesh's ray back-end: pip install 'pointparts[scan]' (rtree, or "
-               f"embreex for speed): {exc}")
-        raise MissingDependencyError(msg) from None
-    return np.asarray(locations), np.asarray(ray, dtype=np.int64), np.asarray(face, dtype=np.int64)
+    """First hits of rays from ``origin``: locations (h, 3), ray index (h,), face index (h,).
+
+    Cast :data:`_RAY_BATCH` rays at a time: trimesh's pure back-end (rtree) holds every
+    candidate triangle of every ray at once (1.4 GB for 10,000 rays on psb 1, a 20K-point scan
+    killed at 24 GB), so memory stays bounded whatever the image size; embree is indifferent.
+    """
+    locations, ray, face = [np.zeros((0, 3))], [np.zeros(0, dtype=np.int64)], [np.zeros(0, dtype=np.int64)]
+    for start in range(0, len(directions), _RAY_BATCH):
+        chunk = directions[start:start + _RAY_BATCH]
+        try:
+            hits = mesh.ray.intersects_location(np.broadcast_to(origin, chunk.shape), chunk,
+                                                multiple_hits=False)
+        except (ImportError, ModuleNotFoundError) as exc:
+            msg = (f"casting rays needs trimesh's ray back-end: pip install 'pointparts[scan]' (rtree, or "
+                   f"embreex for speed): {exc}")
+            raise MissingDependencyError(msg) from None
+        locations.append(np.asarray(hits[0], dtype=np.float64).reshape(-1, 3))
+        ray.append(np.asarray(hits[1], dtype=np.int64) + start)
+        face.append(np.asarray(hits[2], dtype=np.int64))
+    return np.concatenate(locations), np.concatenate(ray), np.concatenate(face)
 
 
 def _camera_rays(centre: np.ndarray, radius: float, viewpoint: np.ndarray, side: int,
