@@ -31,6 +31,7 @@ from pathlib import Path
 STAGES = [  # (row, function names that do it: the first one found is used)
     ("checks, unit frame, normals", ("decompose",), "minus run"),
     ("random subset (> max_points)", ("random_subset",), ""),
+    ("normals estimated (none given)", ("_estimate_normals",), ""),  # old: in the front, of every point
     ("occupancy grid", ("_occupancy_grid", "occupancy_grid"), ""),
     ("  winding numbers (libigl)", ("_winding_number", "winding_number"), ""),
     ("  shell", ("_shell",), ""),

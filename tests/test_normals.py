@@ -84,6 +84,21 @@ def test_estimated_normals_agree_with_true_normals(shapes, name):
     assert (cos > 0).mean() > 0.99  # and outward
 
 
+@pytest.mark.parametrize("name", ["dumbbell", "snowman"])
+def test_normals_of_a_subset_are_the_whole_clouds_at_those_points(shapes, name):
+    """The same PCA (neighbourhoods in the whole cloud); the tree among the subset orients them alike."""
+    from pointparts.normals import _estimate_normals
+
+    shape = shapes[name]
+    n = len(shape.points)
+    at = np.sort(np.random.default_rng(0).choice(n, size=n // 4, replace=False))
+    whole = _estimate_normals(shape.points)
+    subset = _estimate_normals(shape.points, at=at)
+    assert subset.shape == (len(at), 3)
+    assert np.mean(np.einsum("ij,ij->i", subset, whole[at]) > 1 - 1e-9) > 0.99
+    assert np.mean(np.einsum("ij,ij->i", subset, shape.normals[at]) > 0.5) > 0.97
+
+
 def test_estimated_normals_follow_rigid_motion_and_scale(rng, shapes):
     shape = shapes["quadruped"]
     rot = Rotation.random(random_state=rng).as_matrix()

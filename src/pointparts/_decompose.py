@@ -1,7 +1,8 @@
 """The front: ``decompose()`` and the estimator ``PartDecomposer``.
 
 It validates the input once, moves it to the unit frame, gives it normals (given, estimated
-or smoothed), runs the method the registry names, and falls back to another when the method
+or smoothed; a method that reads a subset estimates its own, see ``Method.estimates_normals``),
+runs the method the registry names, and falls back to another when the method
 does not apply (:class:`NotClosedError`). Everything a method reads of its own is in its
 options object (:class:`ConvexityOptions`, :class:`FuzzyOptions`).
 """
@@ -113,7 +114,10 @@ def decompose(
         a mesh is sampled as :func:`pointparts.io.read_points` samples it (the labels are
         those of its samples).
     normals : (n, 3) array-like, optional
-        Outward normals; estimated from the points (PCA, oriented by a spanning tree) when omitted.
+        Outward normals; estimated from the points (PCA, oriented by a spanning tree) when omitted,
+        where the method reads them: the convexity method on a cloud of more than ``max_points``
+        estimates those of its subset only, and every other point's ``result.normals`` is its
+        nearest subset point's.
         Signs that are not consistent (PCL or Open3D normals: arbitrary, or facing a sensor)
         are handled by ``normals_policy``.
     viewpoint : (3,) or (n, 3) array-like, optional
@@ -241,10 +245,10 @@ def decompose(
                 normals, normals_used = _apply_normals_policy(local, normals, normals_policy)
         else:
             normals_used = "use" if normals_given else "estimated"
-        if normals is None:
+        if normals is None and not METHODS[options.method].estimates_normals:
             with stage("estimating normals"):
                 normals = _estimate_normals(local)
-        elif smooth_normals:
+        elif normals is not None and smooth_normals:
             with stage("smoothing normals"):
                 normals = _smooth_normals(local, normals)
         ran, fell_back_from = options, None
@@ -256,6 +260,9 @@ def decompose(
             warnings.warn(f"method={options.method!r}: {exc}; using method={fallback_options.method!r}",
                           PointpartsWarning, stacklevel=2)
             ran, fell_back_from = fallback_options, options.method
+            if normals is None and not METHODS[ran.method].estimates_normals:
+                with stage("estimating normals"):
+                    normals = _estimate_normals(local)
             result = METHODS[ran.method].run(local, normals, ran, stage=stage, **common)
     if distinct is not None:
         result = result.carried_to(all_local, result.normals[copy], first, nearest=copy)

@@ -233,12 +233,16 @@ class Method:
         ``Decomposition`` or raises ``NotClosedError`` when the method does not apply.
     summary : str
         One line for ``--help``.
+    estimates_normals : bool, default=False
+        ``run`` takes ``normals=None`` (none given) and estimates them itself, where it reads
+        them; otherwise the front estimates every point's normals first.
     """
 
     name: str
     options: type[MethodOptions]
     run: Callable[..., Any]
     summary: str
+    estimates_normals: bool = False
 
 
 @dataclass(frozen=True)

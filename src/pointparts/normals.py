@@ -14,16 +14,18 @@ __all__ = ["estimate_normals", "orient_normals", "smooth_normals", "surface_vari
 _CHUNK = 200_000
 
 
-def _local_pca(points: np.ndarray, n_neighbors: int) -> tuple[np.ndarray, np.ndarray]:
-    """Smallest eigenvector and surface variation of each point's k-neighbourhood."""
-    n = len(points)
-    k = min(n_neighbors, n)
+def _local_pca(points: np.ndarray, n_neighbors: int,
+               at: np.ndarray | None = None) -> tuple[np.ndarray, np.ndarray]:
+    """Smallest eigenvector and surface variation of the k-neighbourhood of each point (of ``points[at]``)."""
+    k = min(n_neighbors, len(points))
     tree = cKDTree(points)
+    centres = points if at is None else points[at]
+    n = len(centres)
     normals = np.empty((n, 3))
     variation = np.empty(n)
     for start in range(0, n, _CHUNK):
         stop = min(start + _CHUNK, n)
-        _, idx = tree.query(points[start:stop], k=k, workers=query_threads())
+        _, idx = tree.query(centres[start:stop], k=k, workers=query_threads())
         nb = points[idx.reshape(stop - start, k)]
         nb = nb - nb.mean(axis=1, keepdims=True)
         cov = np.einsum("nki,nkj->nij", nb, nb)
@@ -173,12 +175,19 @@ def estimate_normals(points: np.ndarray, *, n_neighbors: int = 16, orient: bool 
     return _estimate_normals(points, n_neighbors, orient=orient)
 
 
-def _estimate_normals(points: np.ndarray, n_neighbors: int = 16, *, orient: bool = True) -> np.ndarray:
-    """:func:`estimate_normals` of valid points, n >= 3 (the front's entry: no checks, no copies)."""
-    normals, _ = _local_pca(points, n_neighbors)
+def _estimate_normals(points: np.ndarray, n_neighbors: int = 16, *, orient: bool = True,
+                      at: np.ndarray | None = None) -> np.ndarray:
+    """:func:`estimate_normals` of valid points, n >= 3 (the front's entry: no checks, no copies).
+
+    With ``at`` (m,) int64, only the normals of ``points[at]``, (m, 3): each from its
+    neighbourhood in the whole cloud (the same PCA as without ``at``), oriented by a spanning
+    tree among those m points alone (a method that reads the normals of a subset pays for m).
+    """
+    normals, _ = _local_pca(points, n_neighbors, at)
     if orient:
         # Unit length to the last bit, as check_normals makes them (eigh's vectors are within an ulp).
-        normals = _orient_normals(points, normals / np.linalg.norm(normals, axis=1)[:, None], 10)
+        normals = _orient_normals(points if at is None else points[at],
+                                  normals / np.linalg.norm(normals, axis=1)[:, None], 10)
     return normals
 
 

@@ -327,10 +327,11 @@ class Decomposition:
         """Labels of every level, (max_depth + 1, n) int64; row d is level d."""
         return np.stack([self.labels_at_depth(d) for d in range(self.max_depth + 1)])
 
-    def carried_to(self, points: np.ndarray, normals: np.ndarray, keep: np.ndarray,
+    def carried_to(self, points: np.ndarray, normals: np.ndarray | None, keep: np.ndarray,
                    nearest: np.ndarray | None = None) -> Decomposition:
         """This decomposition of ``points[keep]`` carried to every point (n, 3) by its nearest kept point.
 
+        ``normals`` (n, 3) of every point, or None: each point takes its nearest kept point's.
         ``nearest`` (n,) int64, the position in ``keep`` of every point's nearest kept point,
         when it is known already (copies of a kept point).
         """
@@ -343,6 +344,7 @@ class Decomposition:
         full = PartTree(parent=tree.parent, depth=tree.depth, size=subtree_sizes(tree.parent, point_node),
                         representative=keep[tree.representative], weight=tree.weight, point_node=point_node)
         membership = None if self.membership is None else self.membership[nearest]
+        normals = self.normals[nearest] if normals is None else normals
         return Decomposition(labels=relabel_sequential(point_node), tree=full, membership=membership,
                              boundary_mask=self.boundary_mask[nearest], base_indices=keep[self.base_indices],
                              patch=self.patch[nearest], normals=normals, params=self.params,

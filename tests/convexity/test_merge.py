@@ -316,6 +316,29 @@ def test_large_cloud_is_decomposed_on_a_subset_and_every_point_labelled():
     assert rand_index_error(shuffled.labels, sub.labels[perm]) < 0.01
 
 
+def test_normals_are_estimated_only_where_a_large_cloud_is_read(monkeypatch):
+    """No normals given: PCA of the subset the method works on; the others carry their nearest's."""
+    import pointparts.normals as normals_module
+
+    original, centres = normals_module._local_pca, []
+
+    def counting(points, n_neighbors, at=None):
+        centres.append(len(points) if at is None else len(at))
+        return original(points, n_neighbors, at)
+
+    monkeypatch.setattr(normals_module, "_local_pca", counting)
+    shape = datasets.dumbbell(6000, random_state=1)
+    result = decompose(shape.points, method=ConvexityOptions(max_points=2000, **FAST))
+    assert centres == [2000] and result.params["normals_used"] == "estimated"
+    assert result.n_parts == shape.n_parts and rand_index_error(result.labels, shape.labels) < 0.05
+    assert result.normals.shape == (6000, 3) and np.allclose(np.linalg.norm(result.normals, axis=1), 1.0)
+    assert np.mean(np.einsum("ij,ij->i", result.normals, shape.normals) > 0.5) > 0.97
+    assert len(np.unique(result.normals, axis=0)) <= 2000  # 4000 points carry a kept point's normal
+    centres.clear()
+    decompose(shape.points[:1500], method=ConvexityOptions(max_points=2000, **FAST))
+    assert centres == [1500]  # a cloud read whole: every point's normal, as before
+
+
 @pytest.mark.slow
 def test_open_cloud_is_carved_or_raises_and_decompose_falls_back(flat_plane):
     """A dome is one view (carved from an estimated viewpoint), a flat square a plate; two

@@ -42,7 +42,8 @@ _SOURCES = {"convexity_decomposition": "._pipeline", "OccupancyGrid": ".inside",
 """Where each public name lives: imported when first used (the options need none of them)."""
 
 register_method(Method(name="convexity", options=ConvexityOptions, run=LazyRun(f"{__name__}._pipeline"),
-                       summary="parts by weak convexity (lines of sight), concave creases and thickness"))
+                       summary="parts by weak convexity (lines of sight), concave creases and thickness",
+                       estimates_normals=True))
 
 
 __getattr__, __dir__ = lazy_exports(__name__, _SOURCES, __all__)

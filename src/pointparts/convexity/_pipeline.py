@@ -29,6 +29,7 @@ from ..graph.boundary import _cut_band, fuzzy_band
 from ..graph.distance import _angular_distances, _chord_kinks, _edge_distances
 from ..graph.geodesic import geodesic_distances
 from ..graph.neighborhood import _knn_graph, symmetrize
+from ..normals import _estimate_normals
 from ..result import Decomposition, PartTree, relabel_sequential, subtree_sizes
 from ..sampling import random_subset
 from ._options import ConvexityOptions
@@ -146,7 +147,7 @@ def convexity_decomposition(
 
 
 @one_blas_thread
-def run(points: np.ndarray, normals: np.ndarray, options: ConvexityOptions, *, n_parts: int | None,
+def run(points: np.ndarray, normals: np.ndarray | None, options: ConvexityOptions, *, n_parts: int | None,
         max_depth: int | None, boundary: str, rng: np.random.Generator, n_jobs: int | None = None,
         colors: np.ndarray | None = None, stage: Callable[[str], Any] | None = None,
         viewpoint: np.ndarray | None = None) -> Decomposition:
@@ -156,14 +157,19 @@ def run(points: np.ndarray, normals: np.ndarray, options: ConvexityOptions, *, n
     BLAS runs on one thread (:func:`.._validation.one_blas_thread`).
     ``viewpoint`` (n, 3), the sensor position of every point, or None: a cloud that encloses
     no volume is carved along its sensor rays (:mod:`.carving`), from these viewpoints or
-    from one estimated.
+    from one estimated. ``normals`` None (none given): PCA normals of the points the method
+    reads (every point, or its subset of ``max_points``); every other point's normal in the
+    result is its nearest read point's.
     """
     stage = stage or (lambda name: nullcontext())
     all_points, all_normals, keep = points, normals, None
     if len(points) > options.max_points:
         keep = random_subset(points, options.max_points, rng)
-        points, normals = points[keep], normals[keep]
+        points, normals = points[keep], None if normals is None else normals[keep]
         viewpoint = None if viewpoint is None else viewpoint[keep]
+    if normals is None:  # none given: estimated where they are read (the subset), the others carried
+        with stage("estimating normals"):
+            normals = _estimate_normals(all_points, at=keep)
     with stage("occupancy grid"):
         grid, normals, occupancy = _occupancy(points, normals, viewpoint, options, rng)
     with stage("lines of sight"):
