@@ -1,4 +1,4 @@
-"""The convexity method's options (no numerical library: the command line lists them before it reads)."""
+"""The convexity method's options (numpy only, no scipy: the command line lists them before it reads)."""
 
 from __future__ import annotations
 
