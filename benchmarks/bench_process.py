@@ -32,10 +32,9 @@ import statistics
 import subprocess
 import sys
 import tempfile
+import textwrap
 import time
 from pathlib import Path
-
-import numpy as np
 
 PEER = Path("/tmp/wt16/peer/pcl_parts")
 TARGETS = {100_000: ("CPC", 1.0), 1_000_000: ("seconds", 3.0), 10_000_000: ("seconds", 30.0)}
@@ -59,18 +58,25 @@ def run(cmd: list[str], stderr_to: Path | None = None) -> tuple[float, float, fl
 
 
 def write_clouds(n: int, folder: Path, normals: bool, xyz_too: bool) -> tuple[Path, Path, float]:
-    """The cloud as binary PLY and (for the peer) as ASCII xyz; also its bounding-box diagonal."""
-    from pointparts import PointCloudData, datasets, write_points
+    """The cloud as binary PLY and (for the peer) as ASCII xyz; also its bounding-box diagonal.
 
-    shape = datasets.quadruped(n, random_state=0)
-    ply = folder / f"cloud_{n}.ply"
-    write_points(ply, PointCloudData(shape.points, shape.normals if normals else None), overwrite=True)
-    xyz = folder / f"cloud_{n}.xyz"
-    columns = np.hstack([shape.points, shape.normals]) if normals else shape.points
-    if xyz_too:
-        np.savetxt(xyz, columns, fmt="%.6f")
-    diagonal = float(np.linalg.norm(shape.points.max(axis=0) - shape.points.min(axis=0)))
-    return ply, xyz, diagonal
+    Made in a child process: the children this script times inherit its peak resident size
+    across fork and exec (``ru_maxrss``), so it must never hold a large cloud itself.
+    """
+    ply, xyz = folder / f"cloud_{n}.ply", folder / f"cloud_{n}.xyz"
+    code = textwrap.dedent(f"""
+        import numpy as np
+        from pointparts import PointCloudData, datasets, write_points
+        shape = datasets.quadruped({n}, random_state=0)
+        write_points({str(ply)!r}, PointCloudData(shape.points, shape.normals if {normals} else None),
+                     overwrite=True)
+        if {xyz_too}:
+            columns = np.hstack([shape.points, shape.normals]) if {normals} else shape.points
+            np.savetxt({str(xyz)!r}, columns, fmt="%.6f")
+        print(float(np.linalg.norm(shape.points.max(axis=0) - shape.points.min(axis=0))))
+    """)
+    out = subprocess.run([sys.executable, "-c", code], check=True, capture_output=True, text=True)
+    return ply, xyz, float(out.stdout.strip().splitlines()[-1])
 
 
 def baseline_process() -> float:
