@@ -36,6 +36,28 @@ def test_spoilt_signs_are_reoriented_and_decompose_like_oriented_ones(animal, ho
     assert rand_index_error(truth, result.labels) < rand_index_error(truth, oriented.labels) + 0.02
 
 
+@pytest.mark.parametrize("how", ["random", "view"])
+def test_a_large_cloud_is_reoriented_from_a_subset(monkeypatch, animal, how):
+    """Above _ORIENT_POINTS the spanning tree grows on a subset; every point keeps its normal, re-signed."""
+    import pointparts._decompose as front
+    import pointparts.normals as normals_module
+
+    original, centres = normals_module._local_pca, []
+
+    def counting(points, n_neighbors, at=None):
+        centres.append(len(points) if at is None else len(at))
+        return original(points, n_neighbors, at)
+
+    monkeypatch.setattr(normals_module, "_local_pca", counting)
+    monkeypatch.setattr(front, "_ORIENT_POINTS", 1500)
+    shape, _ = animal
+    spoilt = _spoilt(shape, how)
+    out = front._reoriented(shape.points, spoilt)
+    assert centres == [1500]
+    assert np.array_equal(np.abs(out), np.abs(spoilt))  # signs alone change
+    assert np.mean(np.einsum("ij,ij->i", out, shape.normals) > 0) > 0.995
+
+
 @pytest.mark.slow
 def test_policies_use_and_ignore(animal):
     shape, _ = animal

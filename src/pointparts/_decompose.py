@@ -39,6 +39,7 @@ from .convexity.carving import per_point_viewpoints
 from .errors import InvalidInputError, NotClosedError, NotFittedError, PointpartsWarning
 from .normals import _estimate_normals, _smooth_normals
 from .result import Decomposition
+from .sampling import random_subset
 
 __all__ = ["MIN_POINTS", "NORMALS_POLICIES", "PartDecomposer", "decompose"]
 
@@ -50,6 +51,9 @@ _FLIP_PROBES = 20_000
 
 _FLIP_NEIGHBOURS = 50_000
 """Points at most among which :func:`_sign_flips` looks for those neighbours (a k-d tree of them)."""
+
+_ORIENT_POINTS = 50_000
+"""Points at most whose oriented PCA normals sign inconsistent given normals (:func:`_reoriented`)."""
 
 log = logging.getLogger(__name__)
 
@@ -306,9 +310,18 @@ def _reoriented(points: np.ndarray, normals: np.ndarray) -> np.ndarray:
     """The given normals (n, 3), each signed like the cloud's PCA normals oriented by a spanning tree.
 
     The tree is grown on the PCA normals, which are smooth across creases; grown on exact facet
-    normals it flips whole faces across creases of 90° or more (``tests/test_normals.py``).
+    normals it flips whole faces across creases of 90° or more (``tests/test_normals.py``). A
+    cloud of more than :data:`_ORIENT_POINTS` gets them at a random subset of that many (the
+    neighbourhoods still from the whole cloud), and every other point is signed like its
+    nearest subset point's: the tree over a million points cost 28 s.
     """
-    sign = np.sign(np.einsum("ij,ij->i", normals, _estimate_normals(points)))
+    if len(points) <= _ORIENT_POINTS:
+        reference = _estimate_normals(points)
+    else:
+        at = random_subset(points, _ORIENT_POINTS, 0)
+        nearest = cKDTree(points[at]).query(points, workers=query_threads())[1]
+        reference = _estimate_normals(points, at=at)[nearest]
+    sign = np.sign(np.einsum("ij,ij->i", normals, reference))
     sign[sign == 0] = 1.0
     return normals * sign[:, None]
 
