@@ -23,7 +23,7 @@ from scipy.spatial import cKDTree
 from . import convexity as _convexity  # noqa: F401  (registers the method)
 from . import fuzzy as _fuzzy  # noqa: F401  (registers the method)
 from ._degenerate import distinct_points, flat_rank, single_part
-from ._options import METHODS, NORMALS_POLICIES, MethodOptions, resolve_method
+from ._options import METHODS, NORMALS_POLICIES, Method, MethodOptions, resolve_method
 from ._validation import (
     MIN_POINTS,
     check_colors,
@@ -249,12 +249,10 @@ def decompose(
                 normals, normals_used = _apply_normals_policy(local, normals, normals_policy)
         else:
             normals_used = "use" if normals_given else "estimated"
-        if normals is None and not METHODS[options.method].estimates_normals:
-            with stage("estimating normals"):
-                normals = _estimate_normals(local)
-        elif normals is not None and smooth_normals:
+        if normals is not None and smooth_normals:
             with stage("smoothing normals"):
                 normals = _smooth_normals(local, normals)
+        normals = _normals_for(METHODS[options.method], local, normals, stage)
         ran, fell_back_from = options, None
         try:
             result = METHODS[options.method].run(local, normals, options, stage=stage, **common)
@@ -264,9 +262,7 @@ def decompose(
             warnings.warn(f"method={options.method!r}: {exc}; using method={fallback_options.method!r}",
                           PointpartsWarning, stacklevel=2)
             ran, fell_back_from = fallback_options, options.method
-            if normals is None and not METHODS[ran.method].estimates_normals:
-                with stage("estimating normals"):
-                    normals = _estimate_normals(local)
+            normals = _normals_for(METHODS[ran.method], local, normals, stage)
             result = METHODS[ran.method].run(local, normals, ran, stage=stage, **common)
     if distinct is not None:
         result = result.carried_to(all_local, result.normals[copy], first, nearest=copy)
@@ -277,6 +273,16 @@ def decompose(
               "random_state": random_state if isinstance(random_state, (int, type(None))) else "Generator",
               "method": ran.method, "fell_back_from": fell_back_from}
     return replace(result, params=params, options=ran)
+
+
+def _normals_for(method: Method, points: np.ndarray, normals: np.ndarray | None,
+                 stage: Callable[[str], Any]) -> np.ndarray | None:
+    """The normals ``method`` is given: ``normals``, or when there are none and the method does not
+    estimate its own (:attr:`Method.estimates_normals`), PCA normals of every point."""
+    if normals is not None or method.estimates_normals:
+        return normals
+    with stage("estimating normals"):
+        return _estimate_normals(points)
 
 
 def _rows(values: np.ndarray | None, rows: np.ndarray | None) -> np.ndarray | None:

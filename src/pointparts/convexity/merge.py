@@ -246,7 +246,7 @@ class _MergeState:
         if log_radius is not None:
             self.log_radius[:p] = log_radius @ onehot
         self.vis = np.zeros((total, total))
-        self.vis[:p, :p] = _pair_counts(visibility, pieces, p)
+        self.vis[:p, :p] = onehot.T @ (np.asarray(visibility, dtype=np.float64) @ onehot)
         coo = csr_array(graph).tocoo()
         ang = np.asarray(csr_array(crease)[coo.row, coo.col]).ravel()
         a, b = pieces[coo.row], pieces[coo.col]
@@ -316,23 +316,6 @@ class _MergeState:
         self.convexity[new] = vis[new, new] / self.size[new] ** 2
         self.alive[[i, j]] = False
         self.alive[new] = True
-
-
-def _pair_counts(visibility: np.ndarray, pieces: np.ndarray, p: int) -> np.ndarray:
-    """(p, p) float64: the visible sample pairs between every two pieces (the (s, s) matrix summed).
-
-    Summed by ``reduceat`` over the samples sorted by piece: exact, like the one-hot product it
-    replaces, and a few milliseconds where the matrix product on BLAS threads took 50 to 100 on
-    a loaded machine.
-    """
-    counts = np.bincount(pieces, minlength=p)
-    present = np.flatnonzero(counts)
-    order = np.argsort(pieces, kind="stable")
-    starts = np.cumsum(counts[present]) - counts[present]
-    rows = np.add.reduceat(np.asarray(visibility)[order], starts, axis=0, dtype=np.float64)
-    table = np.zeros((p, p))
-    table[np.ix_(present, present)] = np.add.reduceat(rows[:, order], starts, axis=1)
-    return table
 
 
 def merge_pieces(pieces: np.ndarray, visibility: np.ndarray, graph: csr_array, crease: csr_array,
