@@ -171,6 +171,34 @@ def test_leaking_region_is_decided_cell_by_cell():
     assert not grid.contains(np.array([[0.0, 0, 1.5], [1.3, 0, 0]])).any()
 
 
+def test_an_open_grid_is_not_decided_cell_by_cell_when_the_caller_discards_it(monkeypatch):
+    """The pipeline's ``decide_open=False``: a closed grid is the same; an open one skips the cells."""
+    from pointparts.convexity import inside
+
+    pts = _fibonacci_sphere(6000)
+    leaky, half = pts[:, 2] < 0.97, pts[:, 2] > 0
+    grids, decide_cells, calls = {}, inside._decide_cells, []
+
+    def counted(*args, **kwargs):
+        calls.append(1)
+        return decide_cells(*args, **kwargs)
+
+    monkeypatch.setattr(inside, "_decide_cells", counted)
+    for name, keep in (("leaky", leaky), ("half", half)):
+        for decide in (True, False):
+            calls.clear()
+            grid = inside._occupancy_grid(pts[keep], pts[keep], resolution=48, rng=np.random.default_rng(0),
+                                          decide_open=decide)
+            grids[name, decide] = grid, len(calls)
+    (closed, calls), (same, same_calls) = grids["leaky", True], grids["leaky", False]
+    assert closed.closed and calls == same_calls == 1
+    assert np.array_equal(closed.occupied, same.occupied)
+    (decided, calls), (skipped, skipped_calls) = grids["half", True], grids["half", False]
+    assert not decided.closed and not skipped.closed
+    assert calls == 1 and skipped_calls == 0  # the half sphere's free space leaks: work saved
+    assert decided.ambiguity == skipped.ambiguity
+
+
 def test_invariant_to_translation_and_scale(sphere):
     pts, nrm = sphere
     a = occupancy_grid(pts, nrm, resolution=32)

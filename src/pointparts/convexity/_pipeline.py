@@ -213,7 +213,7 @@ def _occupancy(points: np.ndarray, normals: np.ndarray, viewpoint: np.ndarray | 
         hidden = hidden_from(points, views[0]) if len(views) == 1 else 1.0
         single, source = viewpoint, "carved from the given viewpoint"
     if viewpoint is None or hidden > _MAX_HIDDEN:
-        grid = _occupancy_grid(points, normals, resolution=options.resolution, rng=rng)
+        grid = _occupancy_grid(points, normals, resolution=options.resolution, rng=rng, decide_open=False)
         if grid.closed:
             return grid, normals, "winding number"
     if viewpoint is None:

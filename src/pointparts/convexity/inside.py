@@ -334,8 +334,13 @@ def occupancy_grid(points: np.ndarray, normals: np.ndarray, *, resolution: int =
 def _occupancy_grid(points: np.ndarray, normals: np.ndarray, *, resolution: int = 128,
                     spacing_factor: float = 1.0, shell_width: int = 1, hole_factor: float = 2.0,
                     samples_per_region: int = 48, max_winding_points: int = 20_000,
-                    rng: np.random.Generator) -> OccupancyGrid:
-    """:func:`occupancy_grid` of valid arrays (the pipeline's entry: no checks, no copies)."""
+                    rng: np.random.Generator, decide_open: bool = True) -> OccupancyGrid:
+    """:func:`occupancy_grid` of valid arrays (the pipeline's entry: no checks, no copies).
+
+    With ``decide_open=False`` a grid found not closed leaves its leaking regions free instead
+    of deciding them cell by cell (the pipeline then carves the cloud or gives up, and reads
+    only ``closed`` and ``ambiguity``): the same grid whenever it is closed, the same random stream.
+    """
     # Winding numbers from a subset of a large cloud: the sum over the surface barely changes.
     source = random_subset(points, max_winding_points, rng)
     k = min(_AREA_NEIGHBOURS, len(source) - 1)
@@ -364,7 +369,8 @@ def _occupancy_grid(points: np.ndarray, normals: np.ndarray, *, resolution: int 
     regions, n_regions = ndimage.label(~shell)
     occupied = shell.copy()
     flat = regions.ravel()
-    order = np.argsort(flat, kind="stable")
+    # The same stable order; numpy sorts 16-bit keys by radix, three times faster on 2M cells.
+    order = np.argsort(flat.astype(np.uint16) if n_regions < 2**16 else flat, kind="stable")
     starts = np.searchsorted(flat[order], np.arange(1, n_regions + 2))
     picks = []
     for region in range(1, n_regions + 1):
@@ -384,6 +390,9 @@ def _occupancy_grid(points: np.ndarray, normals: np.ndarray, *, resolution: int 
     sides = w_queries[len(centres):].reshape(2, -1)
     openness = float(np.median(sides.min(axis=0)))
     bounds = np.cumsum([0] + [len(p) for p in picks])
+    unclear = int(((w_all > 0.25) & (w_all < 0.75)).sum())
+    ambiguity = unclear / max(len(w_all), 1)
+    closed = bool(ambiguity < 0.08 and openness < 0.12)
     leaking = []
     for region in range(1, n_regions + 1):
         share = float((w_all[bounds[region - 1]:bounds[region]] > 0.5).mean())
@@ -394,14 +403,10 @@ def _occupancy_grid(points: np.ndarray, normals: np.ndarray, *, resolution: int 
             leaking.append(members)
             log.debug("free region %d of %d cells leaks (%.0f%% inside): decided cell by cell",
                       region, len(members), 100 * share)
-    if leaking:
+    if leaking and (closed or decide_open):
         members = np.concatenate(leaking)
         occupied.ravel()[members] = _decide_cells(w_points, w_normals, areas, members, shape, origin, cell)
-    unclear = int(((w_all > 0.25) & (w_all < 0.75)).sum())
-    tested = len(w_all)
-    ambiguity = unclear / max(tested, 1)
     inside_cells = int((occupied & ~shell).sum())
-    closed = bool(ambiguity < 0.08 and openness < 0.12)
     log.debug("occupancy grid %s, cell %.4g, %d free regions, ambiguity %.3f, openness %.3f, %d inside cells",
               shape, cell, n_regions, ambiguity, openness, inside_cells)
     return OccupancyGrid(origin=origin, cell=cell, occupied=occupied, shell=shell, closed=closed,
