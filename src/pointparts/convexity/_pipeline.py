@@ -175,7 +175,8 @@ def run(points: np.ndarray, normals: np.ndarray | None, options: ConvexityOption
     with stage("lines of sight"):
         samples = _Samples.build(points, normals, grid, options)
     with stage("pieces and merges"):
-        pieces, merge, k = _pieces_and_merges(samples, grid, options, n_parts, rng, plate=occupancy == _PLATE)
+        pieces, merge, k = _pieces_and_merges(samples, grid, options, n_parts, rng, plate=occupancy == _PLATE,
+                                              scan=occupancy.startswith("carved"))
         tree_nodes = _part_tree(merge, int(pieces.max()) + 1, k, max_depth)
     with stage("labels of every point"):
         result = _label_points(points, normals, samples, pieces, merge, tree_nodes, boundary, options)
@@ -270,13 +271,16 @@ class _Samples:
 
 
 def _pieces_and_merges(samples: _Samples, grid: OccupancyGrid, options: ConvexityOptions, n_parts: int | None,
-                       rng: np.random.Generator, plate: bool = False) -> tuple[np.ndarray, MergeTree, int]:
+                       rng: np.random.Generator, plate: bool = False,
+                       scan: bool = False) -> tuple[np.ndarray, MergeTree, int]:
     """Over-segment the samples and merge the pieces; return pieces, merge tree and the part count.
 
     The over-segmentation's k-means is run ``n_runs`` times on one spectral embedding and every
     run merged; the run kept is the medoid, the one whose parts (at its own count) are nearest
     to the others' in Rand Index, so that one unlucky k-means start does not decide the parts.
     A plate has one side: no crease-free merge (which joins the two sides of a wall) applies.
+    On a scan (a carved grid) the nearly uncreased merges skip the thickness test
+    (``scan_smooth_crease``).
     """
     s = len(samples.index)
     n_pieces = min(max(options.n_pieces, (n_parts or 0) + 4), s)
@@ -286,6 +290,8 @@ def _pieces_and_merges(samples: _Samples, grid: OccupancyGrid, options: Convexit
     rule = options.merge_rule
     if plate:
         rule = replace(rule, crease_free=0.0, crease_free_ratio=None)
+    elif scan:
+        rule = replace(rule, smooth_crease=options.scan_smooth_crease)
     visible = samples.visibility.astype(np.float64)  # once for every run's tables
     runs, parts = [], []
     for seed in rng.integers(2**31 - 1, size=options.n_runs):
