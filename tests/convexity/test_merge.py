@@ -210,7 +210,7 @@ def test_a_smooth_boundary_on_a_scan_merges_whatever_the_inner_radii():
         MergeRule(smooth_crease=-0.1)
 
 
-def test_only_a_scan_merges_smooth_boundaries_whatever_the_inner_radii(monkeypatch, dumbbell):
+def test_only_a_scan_with_normals_merges_smooth_boundaries_whatever_the_inner_radii(monkeypatch, dumbbell):
     from pointparts.convexity import _pipeline
 
     rules, merge = [], _pipeline.merge_pieces
@@ -228,8 +228,9 @@ def test_only_a_scan_merges_smooth_boundaries_whatever_the_inner_radii(monkeypat
     scanned = decompose(p[top], n[top], viewpoint, method=options)
     decompose(p[top], n[top], viewpoint,
               method=ConvexityOptions(n_samples=300, n_runs=1, scan_smooth_crease=None))
-    assert scanned.params["occupancy"].startswith("carved")
-    assert rules == [None, 0.01, None]
+    estimated = decompose(p[top], None, viewpoint, method=options)  # PCA normals: creases smoothed
+    assert all(r.params["occupancy"].startswith("carved") for r in (scanned, estimated))
+    assert rules == [None, 0.01, None, None]
 
 
 def test_boundary_cut_does_not_swallow_a_small_part():

@@ -167,7 +167,8 @@ def run(points: np.ndarray, normals: np.ndarray | None, options: ConvexityOption
         keep = random_subset(points, options.max_points, rng)
         points, normals = points[keep], None if normals is None else normals[keep]
         viewpoint = None if viewpoint is None else viewpoint[keep]
-    if normals is None:  # none given: estimated where they are read (the subset), the others carried
+    estimated = normals is None
+    if estimated:  # none given: estimated where they are read (the subset), the others carried
         with stage("estimating normals"):
             normals = _estimate_normals(all_points, at=keep)
     with stage("occupancy grid"):
@@ -176,7 +177,7 @@ def run(points: np.ndarray, normals: np.ndarray | None, options: ConvexityOption
         samples = _Samples.build(points, normals, grid, options)
     with stage("pieces and merges"):
         pieces, merge, k = _pieces_and_merges(samples, grid, options, n_parts, rng, plate=occupancy == _PLATE,
-                                              scan=occupancy.startswith("carved"))
+                                              scan=occupancy.startswith("carved") and not estimated)
         tree_nodes = _part_tree(merge, int(pieces.max()) + 1, k, max_depth)
     with stage("labels of every point"):
         result = _label_points(points, normals, samples, pieces, merge, tree_nodes, boundary, options)
@@ -279,8 +280,9 @@ def _pieces_and_merges(samples: _Samples, grid: OccupancyGrid, options: Convexit
     run merged; the run kept is the medoid, the one whose parts (at its own count) are nearest
     to the others' in Rand Index, so that one unlucky k-means start does not decide the parts.
     A plate has one side: no crease-free merge (which joins the two sides of a wall) applies.
-    On a scan (a carved grid) the nearly uncreased merges skip the thickness test
-    (``scan_smooth_crease``).
+    On a scan (a carved grid) with normals given the nearly uncreased merges skip the thickness
+    test (``scan_smooth_crease``; estimated normals are smooth across creases, so there a low
+    crease does not say smooth).
     """
     s = len(samples.index)
     n_pieces = min(max(options.n_pieces, (n_parts or 0) + 4), s)
