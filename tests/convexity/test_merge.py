@@ -187,52 +187,6 @@ def test_merge_stops_between_thin_and_thick_pieces():
         merge_pieces(pieces, vis, _chain(8), csr_array((8, 8)), MergeRule(thickness_ratio=2.0))
 
 
-def test_a_smooth_boundary_on_a_scan_merges_whatever_the_inner_radii():
-    """Two sides that cannot see each other, one three times "thicker" (on a scan: a wider shadow).
-
-    Crease free, they are kept apart by the thickness test; with ``smooth_crease`` (the
-    pipeline's setting on scans) a boundary creased less than it merges all the same, and one
-    creased more (though under ``crease_free``) does not.
-    """
-    blind = np.kron(np.eye(2, dtype=bool), np.ones((4, 4), bool))
-    two = np.repeat([0, 1], 4)
-    radius = np.repeat([3.0, 1.0], 4)
-
-    def boundary(crease: float) -> csr_array:
-        return csr_array((np.array([crease, crease]), (np.array([3, 4]), np.array([4, 3]))), shape=(8, 8))
-
-    closed = MergeRule(thickness_ratio=2.0, crease_free_thickness_ratio=1.5)
-    scan = MergeRule(thickness_ratio=2.0, crease_free_thickness_ratio=1.5, smooth_crease=0.01)
-    assert merge_pieces(two, blind, _chain(8), boundary(0.005), closed, radius=radius).n_auto == 2
-    assert merge_pieces(two, blind, _chain(8), boundary(0.005), scan, radius=radius).n_auto == 1
-    assert merge_pieces(two, blind, _chain(8), boundary(0.015), scan, radius=radius).n_auto == 2
-    with pytest.raises(InvalidInputError, match="smooth_crease"):
-        MergeRule(smooth_crease=-0.1)
-
-
-def test_only_a_scan_with_normals_merges_smooth_boundaries_whatever_the_inner_radii(monkeypatch, dumbbell):
-    from pointparts.convexity import _pipeline
-
-    rules, merge = [], _pipeline.merge_pieces
-
-    def recorded(*args, **kwargs):
-        rules.append(args[4].smooth_crease)
-        return merge(*args, **kwargs)
-
-    monkeypatch.setattr(_pipeline, "merge_pieces", recorded)
-    p, n = dumbbell.points, dumbbell.normals
-    top = p[:, 2] > np.median(p[:, 2])  # one side, seen from above
-    viewpoint = np.array([0.0, 0, 10 * np.abs(p).max()])
-    options = ConvexityOptions(n_samples=300, n_runs=1)
-    decompose(p, n, method=options)
-    scanned = decompose(p[top], n[top], viewpoint, method=options)
-    decompose(p[top], n[top], viewpoint,
-              method=ConvexityOptions(n_samples=300, n_runs=1, scan_smooth_crease=None))
-    estimated = decompose(p[top], None, viewpoint, method=options)  # PCA normals: creases smoothed
-    assert all(r.params["occupancy"].startswith("carved") for r in (scanned, estimated))
-    assert rules == [None, 0.01, None, None]
-
-
 def test_boundary_cut_does_not_swallow_a_small_part():
     """A 7 x 7 patch of a 40 x 40 grid lies almost wholly in the band: the cut must not shrink it away."""
     from scipy.spatial import cKDTree

@@ -63,11 +63,6 @@ class ConvexityOptions(MethodOptions):
                                     "smallest concave kink between neighbouring points that creases the "
                                     "samples' graph (a step narrower than their spacing); none: the "
                                     "samples' own normals only")
-    scan_smooth_crease: float | None = option(
-        0.01, Interval(float, 0.0, allow_none=True),
-        "on a scan (a carved grid) with normals given, crease-free boundaries creased less than "
-        "this merge whatever the two parts' inner radii (behind a seen surface the inner radius "
-        "measures its shadow); none: the thickness cue as on closed clouds")
     split_order: str = option("size", OneOf(("score", "size")),
                               "with more parts than the merge criterion gives, undo first the merges "
                               "made last, or those joining the smallest pair of clusters")

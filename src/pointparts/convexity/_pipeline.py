@@ -167,8 +167,7 @@ def run(points: np.ndarray, normals: np.ndarray | None, options: ConvexityOption
         keep = random_subset(points, options.max_points, rng)
         points, normals = points[keep], None if normals is None else normals[keep]
         viewpoint = None if viewpoint is None else viewpoint[keep]
-    estimated = normals is None
-    if estimated:  # none given: estimated where they are read (the subset), the others carried
+    if normals is None:  # none given: estimated where they are read (the subset), the others carried
         with stage("estimating normals"):
             normals = _estimate_normals(all_points, at=keep)
     with stage("occupancy grid"):
@@ -176,8 +175,7 @@ def run(points: np.ndarray, normals: np.ndarray | None, options: ConvexityOption
     with stage("lines of sight"):
         samples = _Samples.build(points, normals, grid, options)
     with stage("pieces and merges"):
-        pieces, merge, k = _pieces_and_merges(samples, grid, options, n_parts, rng, plate=occupancy == _PLATE,
-                                              scan=occupancy.startswith("carved") and not estimated)
+        pieces, merge, k = _pieces_and_merges(samples, grid, options, n_parts, rng, plate=occupancy == _PLATE)
         tree_nodes = _part_tree(merge, int(pieces.max()) + 1, k, max_depth)
     with stage("labels of every point"):
         result = _label_points(points, normals, samples, pieces, merge, tree_nodes, boundary, options)
@@ -272,17 +270,13 @@ class _Samples:
 
 
 def _pieces_and_merges(samples: _Samples, grid: OccupancyGrid, options: ConvexityOptions, n_parts: int | None,
-                       rng: np.random.Generator, plate: bool = False,
-                       scan: bool = False) -> tuple[np.ndarray, MergeTree, int]:
+                       rng: np.random.Generator, plate: bool = False) -> tuple[np.ndarray, MergeTree, int]:
     """Over-segment the samples and merge the pieces; return pieces, merge tree and the part count.
 
     The over-segmentation's k-means is run ``n_runs`` times on one spectral embedding and every
     run merged; the run kept is the medoid, the one whose parts (at its own count) are nearest
     to the others' in Rand Index, so that one unlucky k-means start does not decide the parts.
     A plate has one side: no crease-free merge (which joins the two sides of a wall) applies.
-    On a scan (a carved grid) with normals given the nearly uncreased merges skip the thickness
-    test (``scan_smooth_crease``; estimated normals are smooth across creases, so there a low
-    crease does not say smooth).
     """
     s = len(samples.index)
     n_pieces = min(max(options.n_pieces, (n_parts or 0) + 4), s)
@@ -292,8 +286,6 @@ def _pieces_and_merges(samples: _Samples, grid: OccupancyGrid, options: Convexit
     rule = options.merge_rule
     if plate:
         rule = replace(rule, crease_free=0.0, crease_free_ratio=None)
-    elif scan:
-        rule = replace(rule, smooth_crease=options.scan_smooth_crease)
     visible = samples.visibility.astype(np.float64)  # once for every run's tables
     runs, parts = [], []
     for seed in rng.integers(2**31 - 1, size=options.n_runs):

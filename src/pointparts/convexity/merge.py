@@ -206,10 +206,6 @@ class MergeRule:
         creases its own pieces as much as their boundary; depth noise, which creases every edge,
         cannot raise the threshold past ``crease_free_ratio · crease_free``); None:
         ``crease_free`` alone.
-    smooth_crease : float or None, default=None
-        Crease-free merges whose boundary's mean crease is below this skip the thickness test
-        (the pipeline sets it on scans, whose inner radius measures the shadow behind the seen
-        surface, not its thickness); None: every merge is tested.
     """
 
     tau: float = 0.9
@@ -221,7 +217,6 @@ class MergeRule:
     crease_free_thickness_ratio: float | None = None
     split_order: str = "size"
     crease_free_ratio: float | None = 3.0
-    smooth_crease: float | None = None
 
     def __post_init__(self) -> None:
         check_float(self.tau, name="tau", low=0.0, high=1.0)
@@ -233,8 +228,6 @@ class MergeRule:
         for name in ("thickness_ratio", "crease_free_thickness_ratio", "crease_free_ratio"):
             if getattr(self, name) is not None:
                 check_float(getattr(self, name), name=name, low=1.0)
-        if self.smooth_crease is not None:
-            check_float(self.smooth_crease, name="smooth_crease", low=0.0)
 
 
 class _MergeState:
@@ -301,10 +294,7 @@ class _MergeState:
             free_ratio = rule.crease_free_thickness_ratio or rule.thickness_ratio
             solid = every_pair >= SOLID
             convex &= solid | (ratio <= np.log(rule.thickness_ratio))
-            alike = solid | (ratio <= np.log(free_ratio))
-            if rule.smooth_crease is not None:
-                alike |= crease < rule.smooth_crease
-            uncreased &= alike
+            uncreased &= solid | (ratio <= np.log(free_ratio))
         allowed = adjacent & (convex | uncreased)
         np.fill_diagonal(allowed, False)
         return ids, score, crease, adjacent, allowed
