@@ -190,12 +190,12 @@ def test_an_open_grid_is_not_decided_cell_by_cell_when_the_caller_discards_it(mo
             grid = inside._occupancy_grid(pts[keep], pts[keep], resolution=48, rng=np.random.default_rng(0),
                                           decide_open=decide)
             grids[name, decide] = grid, len(calls)
-    (closed, calls), (same, same_calls) = grids["leaky", True], grids["leaky", False]
-    assert closed.closed and calls == same_calls == 1
+    (closed, n_closed), (same, n_same) = grids["leaky", True], grids["leaky", False]
+    assert closed.closed and n_closed == n_same == 1
     assert np.array_equal(closed.occupied, same.occupied)
-    (decided, calls), (skipped, skipped_calls) = grids["half", True], grids["half", False]
+    (decided, n_decided), (skipped, n_skipped) = grids["half", True], grids["half", False]
     assert not decided.closed and not skipped.closed
-    assert calls == 1 and skipped_calls == 0  # the half sphere's free space leaks: work saved
+    assert n_decided == 1 and n_skipped == 0  # the half sphere's free space leaks: work saved
     assert decided.ambiguity == skipped.ambiguity
 
 

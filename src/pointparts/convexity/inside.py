@@ -369,7 +369,7 @@ def _occupancy_grid(points: np.ndarray, normals: np.ndarray, *, resolution: int 
     regions, n_regions = ndimage.label(~shell)
     occupied = shell.copy()
     flat = regions.ravel()
-    # The same stable order; numpy sorts 16-bit keys by radix, three times faster on 2M cells.
+    # The same stable order; numpy sorts 16-bit keys by radix (0.10-0.21 -> 0.07 s on 2M cells).
     order = np.argsort(flat.astype(np.uint16) if n_regions < 2**16 else flat, kind="stable")
     starts = np.searchsorted(flat[order], np.arange(1, n_regions + 2))
     picks = []
