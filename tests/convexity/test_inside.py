@@ -2,12 +2,14 @@
 
 from __future__ import annotations
 
+import importlib.util
 import sys
 
 import numpy as np
 import pytest
 from scipy import ndimage
 
+from pointparts.convexity import inside
 from pointparts.convexity.inside import _clearance_field, occupancy_grid, point_areas, winding_number
 from pointparts.errors import InvalidInputError
 
@@ -66,10 +68,23 @@ def test_winding_number_inside_outside_and_flip(sphere):
     np.testing.assert_allclose(winding_number(pts, -nrm, queries), [-1, -1, 0, 0], atol=0.1)
 
 
-def test_winding_number_numpy_path_agrees(monkeypatch, sphere):
+def test_winding_number_of_one_dipole_is_worked_out_by_hand():
+    """One point of area 4π at the origin, normal +x: w(q) = (p - q)·n / |p - q|³."""
+    queries = np.array([[-2.0, 0, 0], [0, 3.0, 0], [1.0, 1, 0]])
+    w = winding_number(np.zeros((1, 3)), np.array([[1.0, 0, 0]]), queries, areas=np.array([4 * np.pi]))
+    np.testing.assert_allclose(w, [2 / 8, 0.0, -1 / 2**1.5], rtol=1e-12)
+
+
+def test_winding_number_exact_sum_and_libigl_agree(monkeypatch, sphere):
+    """Few pairs are summed exactly; beyond ``_EXACT_PAIRS`` libigl evaluates them, or the exact
+    sum again without libigl: the same values either way."""
     pts, nrm = sphere
-    queries = np.array([[0.0, 0, 0], [0.3, 0, 0.1], [0, 0, 1.8]])
-    fast = winding_number(pts, nrm, queries)
+    queries = np.array([[0.0, 0, 0], [0.3, 0, 0.1], [0, 0, 1.8], [0.0, 0, 1.1]])
+    exact = winding_number(pts, nrm, queries)
+    np.testing.assert_allclose(exact, [1, 1, 0, 0], atol=0.1)
+    monkeypatch.setattr(inside, "_EXACT_PAIRS", 0)
+    if importlib.util.find_spec("igl") is not None:
+        np.testing.assert_allclose(winding_number(pts, nrm, queries), exact, atol=0.02)
     import builtins
 
     real_import = builtins.__import__
@@ -80,9 +95,7 @@ def test_winding_number_numpy_path_agrees(monkeypatch, sphere):
         return real_import(name, *args, **kwargs)
 
     monkeypatch.setattr(builtins, "__import__", no_igl)
-    exact = winding_number(pts, nrm, queries)
-    np.testing.assert_allclose(exact, fast, atol=0.02)
-    np.testing.assert_allclose(exact, [1, 1, 0], atol=0.1)
+    np.testing.assert_array_equal(winding_number(pts, nrm, queries), exact)
 
 
 def test_sphere_grid_is_closed_and_filled():
