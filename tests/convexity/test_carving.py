@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
+from scipy.spatial import cKDTree
 
 from pointparts import datasets, decompose
 from pointparts.convexity.carving import (
@@ -116,3 +117,21 @@ def test_viewpoints_of_a_merged_cloud_are_assigned_and_checked():
     assert (views[:400, 2] == -9).all() and (views[400:, 2] == 9).all()
     with pytest.raises(InvalidInputError, match=r"shape \(3,\) or \(n, 3\)"):
         per_point_viewpoints(np.zeros((2, 3)), 800)
+
+
+def test_stray_points_are_left_out_and_take_their_nearest_points_label(rng):
+    """Strays scattered in the bounding box, away from the surface (a scanner's outliers), do not
+    change the parts: the surface gets the labels it gets without them, each stray its nearest
+    surface point's."""
+    shape = datasets.dumbbell(4000, random_state=0)
+    p, n = shape.points, shape.normals
+    lo, hi = p.min(0), p.max(0)
+    candidates = lo + rng.random((4000, 3)) * (hi - lo)
+    gap = cKDTree(p).query(candidates)[0]
+    strays = candidates[gap > 0.15 * np.linalg.norm(hi - lo)][:40]
+    assert len(strays) == 40
+    clean = decompose(p, n)
+    dirty = decompose(np.vstack([p, strays]), np.vstack([n, rng.normal(size=(40, 3))]))
+    assert dirty.params["isolated_points"] == 40 and clean.params["isolated_points"] == 0
+    assert np.array_equal(dirty.labels[:len(p)], clean.labels)
+    assert np.array_equal(dirty.labels[len(p):], clean.labels[cKDTree(p).query(strays)[1]])

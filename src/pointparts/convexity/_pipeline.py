@@ -28,7 +28,7 @@ from ..errors import NotClosedError, PointpartsWarning
 from ..graph.boundary import _cut_band, fuzzy_band
 from ..graph.distance import _angular_distances, _chord_kinks, _edge_distances
 from ..graph.geodesic import geodesic_distances
-from ..graph.neighborhood import _knn_graph, symmetrize
+from ..graph.neighborhood import _isolated_points, _knn_graph, symmetrize
 from ..normals import _estimate_normals
 from ..result import Decomposition, PartTree, relabel_sequential, subtree_sizes
 from ..sampling import random_subset
@@ -159,12 +159,21 @@ def run(points: np.ndarray, normals: np.ndarray | None, options: ConvexityOption
     no volume is carved along its sensor rays (:mod:`.carving`), from these viewpoints or
     from one estimated. ``normals`` None (none given): PCA normals of the points the method
     reads (every point, or its subset of ``max_points``); every other point's normal in the
-    result is its nearest read point's.
+    result is its nearest read point's. Isolated points (stray returns far from the surface,
+    :func:`..graph.neighborhood._isolated_points`) are left out of what the method reads and
+    take the labels of their nearest read point, as the points outside the subset do.
     """
     stage = stage or (lambda name: nullcontext())
     all_points, all_normals, keep = points, normals, None
     if len(points) > options.max_points:
         keep = random_subset(points, options.max_points, rng)
+    stray = _isolated_points(points if keep is None else points[keep])
+    if len(stray) - stray.sum() < MIN_POINTS:
+        stray[:] = False
+    if stray.any():  # stray returns would be farthest-point samples, and carve rays through the object
+        keep = np.flatnonzero(~stray) if keep is None else keep[~stray]
+        log.debug("convexity: %d isolated points left out, labelled by their nearest point", int(stray.sum()))
+    if keep is not None:
         points, normals = points[keep], None if normals is None else normals[keep]
         viewpoint = None if viewpoint is None else viewpoint[keep]
     if normals is None:  # none given: estimated where they are read (the subset), the others carried
@@ -180,7 +189,8 @@ def run(points: np.ndarray, normals: np.ndarray | None, options: ConvexityOption
     with stage("labels of every point"):
         result = _label_points(points, normals, samples, pieces, merge, tree_nodes, boundary, options)
     params = {**asdict(options), "n_parts": n_parts, "boundary": boundary, "n_auto": int(merge.n_auto),
-              "grid_ambiguity": float(grid.ambiguity), "occupancy": occupancy}
+              "grid_ambiguity": float(grid.ambiguity), "occupancy": occupancy,
+              "isolated_points": int(stray.sum())}
     result = Decomposition(labels=result.labels, tree=result.tree, membership=result.membership,
                            boundary_mask=result.boundary_mask, base_indices=result.base_indices,
                            patch=result.patch, normals=result.normals, params=params)
