@@ -5,7 +5,10 @@
 For every model: one scan (or, with ``--closed``, one area sample) of 20K points at seed 0,
 decomposed with ``random_state`` 0 and 1 (seed-to-seed); and the same viewpoint (sample seed)
 at 10K and 50K points, the 50K labels carried to the 10K points by their nearest 50K point
-(density). Prints per model and the means.
+(density). ``--resample`` adds a second 20K-point sample of the same surface (sampling seed
+1, the same viewpoint), its labels carried to the first sample's points in the same way: how
+much of the density figure a new sample at the same density already gives. Prints per model
+and the means.
 """
 
 from __future__ import annotations
@@ -23,14 +26,20 @@ from pointparts.evaluation.scan import random_viewpoint, scan_mesh
 from pointparts.sampling import sample_surface
 
 
-def _cloud(vertices, faces, n: int, closed: bool):
+def _cloud(vertices, faces, n: int, closed: bool, sample_seed: int = 0):
     if closed:
-        s = sample_surface(vertices, faces, n, random_state=0)
+        s = sample_surface(vertices, faces, n, random_state=sample_seed)
         return s.points, s.normals, None
     rng = np.random.default_rng(0)
     viewpoint = random_viewpoint(vertices, rng)
-    s = scan_mesh(vertices, faces, n, viewpoint=viewpoint, random_state=rng)
+    rays = rng if sample_seed == 0 else np.random.default_rng(sample_seed)  # seed 0: the benchmark's scan
+    s = scan_mesh(vertices, faces, n, viewpoint=viewpoint, random_state=rays)
     return s.points, s.normals, viewpoint
+
+
+def _carried(points, labels, to_points):
+    """Labels of ``points`` carried to ``to_points`` by their nearest point."""
+    return labels[cKDTree(points).query(to_points)[1]]
 
 
 def main() -> None:
@@ -38,8 +47,9 @@ def main() -> None:
     parser.add_argument("data", type=Path, nargs="?", default=Path("../shared/data/psb-dev"))
     parser.add_argument("--closed", action="store_true", help="closed area samples instead of scans")
     parser.add_argument("--ids", nargs="+", default=None)
+    parser.add_argument("--resample", action="store_true", help="also compare two samples of 20K points")
     args = parser.parse_args()
-    seeds, densities = [], []
+    seeds, densities, resampled = [], [], []
     for model in find_models(args.data, ids=args.ids):
         vertices, faces = read_off(model.mesh)
         p, n, vp = _cloud(vertices, faces, 20000, args.closed)
@@ -50,10 +60,19 @@ def main() -> None:
         p50, n50, vp50 = _cloud(vertices, faces, 50000, args.closed)
         small = decompose(p10, n10, vp10, n_jobs=1).labels
         large = decompose(p50, n50, vp50, n_jobs=1).labels
-        densities.append(rand_index_error(small, large[cKDTree(p50).query(p10)[1]]))
-        print(f"model {model.id}: seed 0 vs 1 {seeds[-1]:.3f}, 10K vs 50K {densities[-1]:.3f}", flush=True)
-    print(f"mean over {len(seeds)} models: seed-to-seed {np.mean(seeds):.3f}, "
-          f"10K vs 50K {np.mean(densities):.3f}")
+        densities.append(rand_index_error(small, _carried(p50, large, p10)))
+        line = f"model {model.id}: seed 0 vs 1 {seeds[-1]:.3f}, 10K vs 50K {densities[-1]:.3f}"
+        if args.resample:
+            q, m, vq = _cloud(vertices, faces, 20000, args.closed, sample_seed=1)
+            other = decompose(q, m, vq, n_jobs=1).labels
+            resampled.append(rand_index_error(a, _carried(q, other, p)))
+            line += f", resampled {resampled[-1]:.3f}"
+        print(line, flush=True)
+    summary = (f"mean over {len(seeds)} models: seed-to-seed {np.mean(seeds):.3f}, "
+               f"10K vs 50K {np.mean(densities):.3f}")
+    if args.resample:
+        summary += f", resampled 20K {np.mean(resampled):.3f}"
+    print(summary)
 
 
 if __name__ == "__main__":
