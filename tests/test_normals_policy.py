@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 from scipy.spatial import cKDTree
 
-from pointparts import InvalidInputError, datasets, decompose
+from pointparts import InvalidInputError, NotClosedError, datasets, decompose
 from pointparts.evaluation import rand_index_error
 
 
@@ -100,3 +100,21 @@ def test_signs_facing_a_sensor_are_found_in_a_million_points():
     shape = datasets.quadruped(1_000_000, random_state=0)
     assert front._sign_flips(shape.points, _spoilt(shape, "view")) > 2 * front._MAX_SIGN_FLIPS
     assert front._sign_flips(shape.points, shape.normals) < 0.1 * front._MAX_SIGN_FLIPS
+
+
+def test_signs_facing_a_sensor_across_creases_are_reoriented_when_they_enclose_nothing():
+    """An L of boxes with its exact normals turned to face a sensor: every flip lies across a
+    90° edge, where the local test sees a crease, so the signs look consistent; the grid they
+    give is not closed, and the decomposition is redone with re-oriented signs instead of
+    falling back: the labels of the oriented cloud."""
+    shape = datasets.l_shape(6000, random_state=0)
+    viewpoint = shape.points.mean(0) + 10 * np.array([1.0, 0.7, 0.4])
+    facing = shape.normals * np.where(np.einsum("ij,ij->i", shape.normals, viewpoint - shape.points) < 0,
+                                      -1.0, 1.0)[:, None]
+    assert (np.einsum("ij,ij->i", facing, shape.normals) < 0).mean() > 0.3
+    oriented = decompose(shape.points, shape.normals)
+    result = decompose(shape.points, facing)
+    assert result.params["normals_used"] == "orient" and result.params["fell_back_from"] is None
+    assert np.array_equal(result.labels, oriented.labels) and result.n_parts == 2
+    with pytest.raises(NotClosedError):  # used as given, the signs enclose no volume
+        decompose(shape.points, facing, normals_policy="use", fallback=None)

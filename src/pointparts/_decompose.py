@@ -151,7 +151,9 @@ def decompose(
     normals_policy : {"auto", "use", "orient", "ignore"}, default="auto"
         Given normals: "use" them as they are; "orient" their signs by a spanning tree
         (``normals.orient_normals``); "ignore" them and estimate normals; "auto": use them when
-        their signs are consistent, orient them otherwise (logged at -v).
+        their signs are consistent, orient them otherwise, and orient them and run again when
+        signs that look consistent enclose no volume (normals facing a sensor across the sharp
+        edges of a box) before falling back (logged at -v).
     fallback : method name, options object or None, default="fuzzy"
         The method to run when ``method`` does not apply (the convexity method on a cloud that
         encloses no volume), with a warning; None raises :class:`NotClosedError` instead.
@@ -254,12 +256,21 @@ def decompose(
                 normals = _smooth_normals(local, normals)
         normals = _normals_for(METHODS[options.method], local, normals, stage)
         ran, fell_back_from = options, None
-        try:
-            result = METHODS[options.method].run(local, normals, options, stage=stage, **common)
-        except NotClosedError as exc:
+        start = rng.bit_generator.state
+        result, failure = _run_or_fail(METHODS[options.method], local, normals, options, stage, common)
+        if failure is not None and normals_policy == "auto" and normals_used == "use":
+            # Signs that look consistent can still face a sensor: across the creases of a CAD
+            # part the local test cannot tell a flip from the crease itself.
+            log.debug("normals: the given signs enclose no volume (%s); re-oriented by a spanning tree "
+                      "and tried again", failure)
+            with stage("checking normals"):
+                normals, normals_used = _reoriented(local, normals), "orient"
+            rng.bit_generator.state = start  # the draws of a first run
+            result, failure = _run_or_fail(METHODS[options.method], local, normals, options, stage, common)
+        if failure is not None:
             if fallback_options is None:
-                raise
-            warnings.warn(f"method={options.method!r}: {exc}; using method={fallback_options.method!r}",
+                raise failure
+            warnings.warn(f"method={options.method!r}: {failure}; using method={fallback_options.method!r}",
                           PointpartsWarning, stacklevel=2)
             ran, fell_back_from = fallback_options, options.method
             normals = _normals_for(METHODS[ran.method], local, normals, stage)
@@ -273,6 +284,15 @@ def decompose(
               "random_state": random_state if isinstance(random_state, (int, type(None))) else "Generator",
               "method": ran.method, "fell_back_from": fell_back_from}
     return replace(result, params=params, options=ran)
+
+
+def _run_or_fail(method: Method, points: np.ndarray, normals: np.ndarray | None, options: MethodOptions,
+                 stage: Callable[[str], Any], common: dict[str, Any]) -> tuple[Any, NotClosedError | None]:
+    """The method's decomposition and None, or None and the :class:`NotClosedError` it raised."""
+    try:
+        return method.run(points, normals, options, stage=stage, **common), None
+    except NotClosedError as exc:
+        return None, exc
 
 
 def _normals_for(method: Method, points: np.ndarray, normals: np.ndarray | None,
