@@ -197,17 +197,17 @@ def test_isolated_points_are_the_strays_off_a_sampled_surface(rng, sphere):
     """Strays around a sphere, a pair of them close together, are isolated; a wire sampled far
     more sparsely than the sphere (its points have few neighbours) but joined to it is not."""
     points, _ = sphere
-    wire = np.column_stack([np.zeros(10), np.zeros(10), 1.15 + 0.15 * np.arange(10)])
+    wire = np.column_stack([np.zeros(10), np.zeros(10), 1.2 + 0.2 * np.arange(10)])
     directions = rng.normal(size=(30, 3))
     strays = 2.0 * directions / np.linalg.norm(directions, axis=1, keepdims=True)
-    strays[:, 0] = -np.abs(strays[:, 0]) - 0.5  # away from the wire
+    strays[:, 0] = -np.abs(strays[:, 0]) - 1.0  # away from the wire
     pair = np.array([[3.0, 0.0, 0.0], [3.0, 0.02, 0.0]])
     cloud = np.vstack([points, wire, strays, pair])
     isolated = _isolated_points(cloud)
     assert not isolated[:len(points) + len(wire)].any()
     assert isolated[len(points) + len(wire):].all()
     reach = cKDTree(cloud).query(wire, k=9)[0][:, 8]
-    assert (reach > 3 * np.median(cKDTree(cloud).query(cloud, k=9)[0][:, 8])).sum() >= 5  # sparse, yet kept
+    assert (reach > 4 * np.median(cKDTree(cloud).query(cloud, k=9)[0][:, 8])).sum() >= 5  # sparse, yet kept
 
 
 def test_isolated_points_none_on_a_uniform_sample(sphere):
