@@ -72,7 +72,7 @@ def test_winding_number_of_one_dipole_is_worked_out_by_hand():
     """One point of area 4π at the origin, normal +x: w(q) = (p - q)·n / |p - q|³."""
     queries = np.array([[-2.0, 0, 0], [0, 3.0, 0], [1.0, 1, 0]])
     w = winding_number(np.zeros((1, 3)), np.array([[1.0, 0, 0]]), queries, areas=np.array([4 * np.pi]))
-    np.testing.assert_allclose(w, [2 / 8, 0.0, -1 / 2**1.5], rtol=1e-12)
+    np.testing.assert_allclose(w, [2 / 8, 0.0, -1 / 2**1.5], rtol=1e-6)  # float32 after the distances
 
 
 def test_winding_number_exact_sum_and_libigl_agree(monkeypatch, sphere):

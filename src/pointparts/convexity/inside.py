@@ -87,10 +87,12 @@ def winding_number(points: np.ndarray, normals: np.ndarray, queries: np.ndarray,
     """Generalised winding number of oriented points at query positions.
 
     ``w(q) = Σ_i a_i (p_i - q) · n_i / (4π |p_i - q|³)``: about 1 inside a closed, outward-
-    oriented surface, 0 outside and 1/2 on it. Sums exactly up to 60 million point-query pairs
-    (two matrix products per block of numpy: at 20K points a thousand queries take about 0.1 s,
-    where libigl's precomputation alone takes 0.44 s); beyond, libigl's Barnes-Hut evaluation
-    (``igl.fast_winding_number``, the ``convexity`` extra) when it is installed.
+    oriented surface, 0 outside and 1/2 on it. Sums over every point, without approximation
+    but in float32 after the squared distances (values to about 1e-3), up to 60 million
+    point-query pairs (two matrix products per block of numpy: at 20K points a thousand
+    queries take about 0.06 s, where libigl's precomputation alone takes 0.44 s); beyond,
+    libigl's Barnes-Hut evaluation (``igl.fast_winding_number``, the ``convexity`` extra) when
+    it is installed.
 
     Parameters
     ----------
@@ -156,11 +158,13 @@ def _exact_winding_number(points: np.ndarray, normals: np.ndarray, queries: np.n
 
     With ``u_i = a_i n_i / 4π``, ``w(q) = Σ_i r_i u_i·p_i - q · Σ_i r_i u_i``, where
     ``r_i = |p_i - q|^-3``: two matrix products per block and three passes over its distances.
-    Blocks of 2 MB stay in cache: 0.15 s for 1500 queries at 20K points, against 0.20 s with
-    blocks of 16 MB (the same values to 1e-13).
+    The squared distances are taken in float64 (their differences cancel), the rest in float32:
+    1500 queries at 20K points take 0.09 s, against 0.15 s in float64 and 0.20 s in blocks of
+    16 MB, and the values move by at most 7e-4 (psb-dev: the same labels on all 57 closed
+    models, with or without normals, and on all 57 scans). Blocks of 2 MB stay in cache.
     """
     u = normals * (areas / (4.0 * np.pi))[:, None]
-    weights = np.column_stack([np.einsum("ij,ij->i", u, points), u])  # (n, 4)
+    weights = np.column_stack([np.einsum("ij,ij->i", u, points), u]).astype(np.float32)  # (n, 4)
     squares = np.einsum("ij,ij->i", points, points)
     minus_twice = -2.0 * points.T
     out = np.empty(len(queries))
@@ -171,10 +175,11 @@ def _exact_winding_number(points: np.ndarray, normals: np.ndarray, queries: np.n
         r += squares
         r += np.einsum("ij,ij->i", q, q)[:, None]
         np.maximum(r, 1e-24, out=r)  # |p - q|², then |p - q|^-3 in place
+        r = r.astype(np.float32)
         root = np.sqrt(r)
         r *= root
         np.reciprocal(r, out=r)
-        sums = r @ weights
+        sums = (r @ weights).astype(np.float64)
         out[start:start + step] = sums[:, 0] - np.einsum("ij,ij->i", q, sums[:, 1:])
     return out
 
