@@ -27,24 +27,21 @@ import tempfile
 from pathlib import Path
 
 import numpy as np
+from bench_process import PEER, peer_settings  # the same folder: run as a script
 from scipy.spatial import cKDTree
 
 from pointparts.evaluation.psb import run_benchmark
 from pointparts.evaluation.scan import ScanSettings
 
-PEER = Path("/tmp/wt16/peer/pcl_parts")
-SETTINGS = (0.0075, 0.03, 10.0, 0.1, 10, 0, 1, 20)  # voxel, seed (× d), concavity °, smooth, ...
-
 
 def peer_labels(points: np.ndarray, normals: np.ndarray | None, *, peer: Path, mode: str) -> np.ndarray:
     """Labels of ``pcl_parts MODE`` for points (n, 3) with normals (n, 3) or None: (n,) int."""
     d = float(np.linalg.norm(points.max(axis=0) - points.min(axis=0)))
-    voxel, seed, *rest = SETTINGS
     columns = points if normals is None else np.hstack([points, normals])
     with tempfile.TemporaryDirectory(prefix="pointparts-peer-") as tmp:
         cloud, out = Path(tmp) / "in.xyz", Path(tmp) / "out.txt"
         np.savetxt(cloud, columns, fmt="%.7g")
-        cmd = [str(peer), mode, str(cloud), str(out), f"{voxel * d:.9g}", f"{seed * d:.9g}", *map(str, rest)]
+        cmd = [str(peer), mode, str(cloud), str(out), *peer_settings(d)]
         subprocess.run(cmd, check=True, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
         labels = np.loadtxt(out, dtype=np.int64, ndmin=1)
     if labels.shape != (len(points),):

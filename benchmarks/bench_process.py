@@ -37,7 +37,15 @@ import time
 from pathlib import Path
 
 PEER = Path("/tmp/wt16/peer/pcl_parts")
+"""Where the peer's ``pcl_parts`` is built (outside the repository; ``../shared/peers``)."""
 TARGETS = {100_000: ("CPC", 1.0), 1_000_000: ("seconds", 3.0), 10_000_000: ("seconds", 30.0)}
+
+
+def peer_settings(diagonal: float) -> list[str]:
+    """``pcl_parts`` arguments after MODE IN OUT: the settings that scored best on psb-dev, scaled
+    to a cloud of this bounding-box diagonal (voxel 0.0075 d, seed 0.03 d, concavity 10°, smooth
+    0.1, min_seg 10, k_factor 0, sanity 1, max_cuts 20)."""
+    return [f"{0.0075 * diagonal:.9g}", f"{0.03 * diagonal:.9g}", "10", "0.1", "10", "0", "1", "20"]
 
 
 def run(cmd: list[str], stderr_to: Path | None = None) -> tuple[float, float, float]:
@@ -113,7 +121,7 @@ def main(argv: list[str] | None = None) -> int:
         folder = Path(tmp)
         for n in sizes:
             ply, xyz, d = write_clouds(n, folder, not args.no_normals, peer is not None)
-            settings = [f"{0.0075 * d:.6g}", f"{0.03 * d:.6g}", "10", "0.1", "10", "0", "1", "20"]
+            settings = peer_settings(d)
             times: dict[str, list[float]] = {"pp": [], "mb": [], "cpc": [], "lccp": [], "base": [], "old": [],
                                              "pp_cpu": [], "cpc_cpu": [], "old_cpu": []}
             for _ in range(args.repeat):

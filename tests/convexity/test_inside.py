@@ -186,8 +186,6 @@ def test_leaking_region_is_decided_cell_by_cell():
 
 def test_an_open_grid_is_not_decided_cell_by_cell_when_the_caller_discards_it(monkeypatch):
     """The pipeline's ``decide_open=False``: a closed grid is the same; an open one skips the cells."""
-    from pointparts.convexity import inside
-
     pts = _fibonacci_sphere(6000)
     leaky, half = pts[:, 2] < 0.97, pts[:, 2] > 0
     grids, decide_cells, calls = {}, inside._decide_cells, []

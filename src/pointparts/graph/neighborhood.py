@@ -213,7 +213,7 @@ def _isolated_points(points: np.ndarray, *, n_neighbors: int = 8, factor: float 
     near = tree.query_ball_point(points[sparse], radius, return_sorted=False)
     rows = np.repeat(sparse, [len(j) for j in near])
     cols = np.concatenate(near).astype(np.int64)
-    _, part = connected_parts(coo_array((np.ones(len(rows)), (rows, cols)), shape=(m, m)).tocsr())
+    _, part = connected_parts(_edges_to_graph(rows, cols, points))
     dense = np.ones(m, dtype=bool)
     dense[sparse] = False
     joined = np.zeros(int(part.max()) + 1, dtype=bool)
