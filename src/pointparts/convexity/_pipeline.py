@@ -167,11 +167,14 @@ def run(points: np.ndarray, normals: np.ndarray | None, options: ConvexityOption
     all_points, all_normals, keep = points, normals, None
     if len(points) > options.max_points:
         keep = random_subset(points, options.max_points, rng)
-    stray = _isolated_points(points if keep is None else points[keep])
+    work = points if keep is None else points[keep]
+    near = _Neighbours.of(work)
+    stray = _isolated_points(work, tree=near.tree, distances=near.distances)
     if len(stray) - stray.sum() < MIN_POINTS:
         stray[:] = False
     if stray.any():  # stray returns would be farthest-point samples, and carve rays through the object
         keep = np.flatnonzero(~stray) if keep is None else keep[~stray]
+        near = _Neighbours.of(points[keep])
         log.debug("convexity: %d isolated points left out, labelled by their nearest point", int(stray.sum()))
     if keep is not None:
         points, normals = points[keep], None if normals is None else normals[keep]
@@ -187,14 +190,15 @@ def run(points: np.ndarray, normals: np.ndarray | None, options: ConvexityOption
         pieces, merge, k = _pieces_and_merges(samples, grid, options, n_parts, rng, plate=occupancy == _PLATE)
         tree_nodes = _part_tree(merge, int(pieces.max()) + 1, k, max_depth)
     with stage("labels of every point"):
-        result = _label_points(points, normals, samples, pieces, merge, tree_nodes, boundary, options)
+        result = _label_points(points, normals, samples, pieces, merge, tree_nodes, boundary, near)
     params = {**asdict(options), "n_parts": n_parts, "boundary": boundary, "n_auto": int(merge.n_auto),
               "grid_ambiguity": float(grid.ambiguity), "occupancy": occupancy,
               "isolated_points": int(stray.sum())}
     result = Decomposition(labels=result.labels, tree=result.tree, membership=result.membership,
                            boundary_mask=result.boundary_mask, base_indices=result.base_indices,
                            patch=result.patch, normals=result.normals, params=params)
-    return result if keep is None else result.carried_to(all_points, all_normals, keep)
+    return result if keep is None else result.carried_to(all_points, all_normals, keep,
+                                                         nearest=near.nearest(all_points, keep))
 
 
 def _occupancy(points: np.ndarray, normals: np.ndarray, viewpoint: np.ndarray | None,
@@ -250,6 +254,33 @@ def _behind(points: np.ndarray, viewpoint: np.ndarray) -> bool:
     """Whether some point lies behind its viewpoint, looking from each viewpoint at the cloud's centre."""
     forward = points.mean(axis=0) - viewpoint
     return bool((np.einsum("ij,ij->i", points - viewpoint, forward) <= 0).any())
+
+
+@dataclass(frozen=True)
+class _Neighbours:
+    """The points' k-d tree and each point's nearest neighbours, itself first: one query for every stage."""
+
+    tree: cKDTree  # of the points (m, 3)
+    distances: np.ndarray  # (m, min(_BAND_NEIGHBOURS, m - 1) + 1) float64
+    indices: np.ndarray  # (m, same) int64
+
+    @classmethod
+    def of(cls, points: np.ndarray) -> _Neighbours:
+        tree = cKDTree(points)
+        distances, indices = tree.query(points, k=min(_BAND_NEIGHBOURS, len(points) - 1) + 1,
+                                        workers=query_threads())
+        return cls(tree, distances, indices)
+
+    def nearest(self, points: np.ndarray, keep: np.ndarray) -> np.ndarray:
+        """(n,) position in ``keep`` of the nearest of the tree's points (``points[keep]``) to every point
+        (n, 3): a kept point is its own nearest, the others are queried."""
+        nearest = np.empty(len(points), dtype=np.int64)
+        nearest[keep] = np.arange(len(keep))
+        others = np.ones(len(points), dtype=bool)
+        others[keep] = False
+        if others.any():
+            nearest[others] = self.tree.query(points[others], workers=query_threads())[1]
+        return nearest
 
 
 @dataclass(frozen=True)
@@ -345,16 +376,18 @@ def _part_tree(merge: MergeTree, p: int, k: int,
 
 def _label_points(points: np.ndarray, normals: np.ndarray, samples: _Samples, pieces: np.ndarray,
                   merge: MergeTree, tree_nodes: tuple[np.ndarray, np.ndarray, np.ndarray], boundary: str,
-                  options: ConvexityOptions) -> Decomposition:
-    """Every point takes its geodesically nearest sample's part, then boundaries are cut."""
+                  near: _Neighbours) -> Decomposition:
+    """Every point takes its geodesically nearest sample's part, then boundaries are cut.
+
+    ``near``: the points' neighbours (their graph's and their boundary band's).
+    """
     parent, depth, cluster = tree_nodes
     p = int(pieces.max()) + 1
     leaves = np.flatnonzero(~np.isin(np.arange(len(parent)), parent))
     sample_node = piece_leaves(merge.merges, p, parent, cluster)[pieces]
 
     n, s = len(points), len(samples.index)
-    kd = cKDTree(points)
-    nd, ni = kd.query(points, k=min(_BAND_NEIGHBOURS, n - 1) + 1, workers=query_threads())
+    nd, ni = near.distances, near.indices
     k = _GRAPH_NEIGHBOURS
     rows = np.repeat(np.arange(n), k)
     lengths = np.maximum(nd[:, 1:k + 1].ravel(), 1e-12)
@@ -431,11 +464,13 @@ def _cut_boundaries(points: np.ndarray, normals: np.ndarray, graph: csr_array, n
         membership[rows, second] = 0.5
     # The band's min cut reads the angular distance of the edges near the band and its mean over all.
     best, second, fuzzy = fuzzy_band(membership)
+    # The graph is symmetric and so is the angular distance: its mean over the edges i < j is the mean.
     coo = graph.tocoo()
-    angular, _ = _angular_distances(points, normals, coo.row, coo.col)
-    mean_angular = float(angular.mean()) if angular.size else 0.0
     upper = coo.row < coo.col
-    hard = _cut_band(coo.row[upper], coo.col[upper], angular[upper], best, second, fuzzy, mean_angular)
+    i, j = coo.row[upper], coo.col[upper]
+    angular, _ = _angular_distances(points, normals, i, j)
+    mean_angular = float(angular.mean()) if angular.size else 0.0
+    hard = _cut_band(i, j, angular, best, second, fuzzy, mean_angular)
     # A part that lies almost wholly in the band can be cut down to a few points: keep its own.
     before = np.bincount(label, minlength=len(leaves))
     shrunk = np.bincount(hard, minlength=len(leaves)) < 0.5 * before

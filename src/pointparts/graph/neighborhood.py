@@ -177,7 +177,8 @@ def connected_parts(graph: csr_array) -> tuple[int, np.ndarray]:
     return int(n), labels.astype(np.int64)
 
 
-def _isolated_points(points: np.ndarray, *, n_neighbors: int = 8, factor: float = 4.0) -> np.ndarray:
+def _isolated_points(points: np.ndarray, *, n_neighbors: int = 8, factor: float = 4.0,
+                     tree: cKDTree | None = None, distances: np.ndarray | None = None) -> np.ndarray:
     """Points (m, 3) cut off from the sampled surface: stray returns, not samples of it.
 
     Let r be ``factor`` times the median distance of a point to its ``n_neighbors``-th
@@ -188,6 +189,9 @@ def _isolated_points(points: np.ndarray, *, n_neighbors: int = 8, factor: float 
     over 2.3 times the median (psb-dev, 20K points), so nothing is isolated in them; single-view
     scans of psb-dev lose at most 11 of 20K points, and 88 % of 1 % outliers scattered in the
     box are found (the others lie near the surface).
+
+    ``tree`` (a k-d tree of the points) and ``distances`` (m, > n_neighbors), each point's sorted
+    distances to its nearest points, itself first: a query already made, reused.
 
     Returns
     -------
@@ -204,8 +208,11 @@ def _isolated_points(points: np.ndarray, *, n_neighbors: int = 8, factor: float 
     m = len(points)
     if m <= n_neighbors:
         return np.zeros(m, dtype=bool)
-    tree = cKDTree(points)
-    reach = tree.query(points, k=n_neighbors + 1, workers=query_threads())[0][:, n_neighbors]
+    if tree is None:
+        tree = cKDTree(points)
+    if distances is None:
+        distances = tree.query(points, k=n_neighbors + 1, workers=query_threads())[0]
+    reach = distances[:, n_neighbors]
     radius = factor * float(np.median(reach))
     sparse = np.flatnonzero(reach > radius)
     if not sparse.size:
