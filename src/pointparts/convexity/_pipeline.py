@@ -183,7 +183,7 @@ def run(points: np.ndarray, normals: np.ndarray | None, options: ConvexityOption
         with stage("estimating normals"):
             normals = _estimate_normals(all_points, at=keep)
     with stage("occupancy grid"):
-        grid, normals, occupancy = _occupancy(points, normals, viewpoint, options, rng)
+        grid, normals, occupancy = _occupancy(points, normals, viewpoint, options, rng, near.distances)
     with stage("lines of sight"):
         samples = _Samples.build(points, normals, grid, options)
     with stage("pieces and merges"):
@@ -202,8 +202,10 @@ def run(points: np.ndarray, normals: np.ndarray | None, options: ConvexityOption
 
 
 def _occupancy(points: np.ndarray, normals: np.ndarray, viewpoint: np.ndarray | None,
-               options: ConvexityOptions, rng: np.random.Generator) -> tuple[OccupancyGrid, np.ndarray, str]:
-    """The occupancy grid, the normals to use with it, and how it was made.
+               options: ConvexityOptions, rng: np.random.Generator,
+               distances: np.ndarray | None = None) -> tuple[OccupancyGrid, np.ndarray, str]:
+    """The occupancy grid, the normals to use with it, and how it was made (``distances``: the
+    points' sorted distances to their nearest points, for the winding-number grid).
 
     Points on a plane are a plate (:func:`.carving.plate_grid`), their normals turned to one side.
     A single view from a given viewpoint (almost no point hidden from it) is carved along its
@@ -227,7 +229,8 @@ def _occupancy(points: np.ndarray, normals: np.ndarray, viewpoint: np.ndarray | 
         hidden = hidden_from(points, views[0]) if len(views) == 1 else 1.0
         single, source = viewpoint, "carved from the given viewpoint"
     if viewpoint is None or hidden > _MAX_HIDDEN:
-        grid = _occupancy_grid(points, normals, resolution=options.resolution, rng=rng, decide_open=False)
+        grid = _occupancy_grid(points, normals, resolution=options.resolution, rng=rng, decide_open=False,
+                               distances=distances)
         if grid.closed:
             return grid, normals, "winding number"
     if viewpoint is None:

@@ -370,24 +370,27 @@ def occupancy_grid(points: np.ndarray, normals: np.ndarray, *, resolution: int =
 def _occupancy_grid(points: np.ndarray, normals: np.ndarray, *, resolution: int = 128,
                     spacing_factor: float = 1.0, shell_width: int = 1, hole_factor: float = 2.0,
                     samples_per_region: int = 48, max_winding_points: int = 20_000,
-                    rng: np.random.Generator, decide_open: bool = True) -> OccupancyGrid:
+                    rng: np.random.Generator, decide_open: bool = True,
+                    distances: np.ndarray | None = None) -> OccupancyGrid:
     """:func:`occupancy_grid` of valid arrays (the pipeline's entry: no checks, no copies).
 
     With ``decide_open=False`` a grid found not closed leaves its leaking regions free instead
     of deciding them cell by cell (the pipeline then carves the cloud or gives up, and reads
     only ``closed`` and ``ambiguity``): the same grid whenever it is closed, the same random stream.
+    ``distances`` (n, >= 13), each point's sorted distances to its nearest points, itself first:
+    a query already made, reused.
     """
     # Winding numbers from a subset of a large cloud: the sum over the surface barely changes.
     source = random_subset(points, max_winding_points, rng)
     k = min(_AREA_NEIGHBOURS, len(source) - 1)
-    if len(source) == len(points):  # one neighbour query gives the spacing and the areas
-        dist, _ = cKDTree(points).query(points, k=k + 1, workers=query_threads())
-        w_points, w_normals = points, normals
+    whole = len(source) == len(points)  # then one neighbour query gives the spacing and the areas
+    if distances is None:
+        distances, _ = cKDTree(points).query(points, k=k + 1 if whole else 2, workers=query_threads())
+    spacing = float(distances[:, 1].mean())
+    if whole:
+        w_points, w_normals, dist = points, normals, distances
     else:
-        dist, _ = cKDTree(points).query(points, k=2, workers=query_threads())
         w_points, w_normals = points[source], normals[source]
-    spacing = float(dist[:, 1].mean())
-    if len(source) < len(points):
         dist, _ = cKDTree(w_points).query(w_points, k=k + 1, workers=query_threads())
     areas = _areas_from_distances(dist, k)
     lo, hi = points.min(axis=0), points.max(axis=0)
