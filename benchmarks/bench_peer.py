@@ -98,16 +98,11 @@ def main() -> None:
           f"noise {args.noise}, outliers {args.outliers}")
     results = {name: run_benchmark(args.data, method=method, **common) for name, method in rows}
     first = next(iter(results.values()))
-    categories = sorted({m.model.category or "-" for m in first.models})
     names = list(results)
     print(f"{'category':<10}" + "".join(f"{n:>12}" for n in names) + f"{'people':>9}")
-    for category in categories:
-        cells = []
-        for name in names:
-            scores = [m.method["ri"] for m in results[name].models if (m.model.category or "-") == category]
-            cells.append(f"{np.mean(scores):>12.3f}")
-        people = [m.human["ri"] for m in first.models if (m.model.category or "-") == category]
-        print(f"{category:<10}" + "".join(cells) + f"{np.nanmean(people):>9.3f}")
+    for category in sorted(first.categories(), key=lambda c: c or "-"):
+        cells = "".join(f"{results[n].mean(category=category)['ri']:>12.3f}" for n in names)
+        print(f"{category or '-':<10}" + cells + f"{first.mean('human', category=category)['ri']:>9.3f}")
     print(f"{'mean':<10}" + "".join(f"{results[n].mean()['ri']:>12.3f}" for n in names)
           + f"{first.mean('human')['ri']:>9.3f}")
     for name, result in results.items():

@@ -206,9 +206,10 @@ def test_isolated_points_are_the_strays_off_a_sampled_surface(rng, sphere):
     isolated = _isolated_points(cloud)
     assert not isolated[:len(points) + len(wire)].any()
     assert isolated[len(points) + len(wire):].all()
-    reach = cKDTree(cloud).query(wire, k=9)[0][:, 8]
-    assert (reach > 4 * np.median(cKDTree(cloud).query(cloud, k=9)[0][:, 8])).sum() >= 5  # sparse, yet kept
-    tree = cKDTree(cloud)  # a wider query made for another stage, reused: the same strays
+    tree = cKDTree(cloud)
+    reach = tree.query(wire, k=9)[0][:, 8]
+    assert (reach > 4 * np.median(tree.query(cloud, k=9)[0][:, 8])).sum() >= 5  # sparse, yet kept
+    # A wider query made for another stage, reused: the same strays.
     wide = _isolated_points(cloud, tree=tree, distances=tree.query(cloud, k=33)[0])
     np.testing.assert_array_equal(wide, isolated)
 
