@@ -209,6 +209,35 @@ def test_boundary_cut_does_not_swallow_a_small_part():
     assert set(np.unique(labels)) == {1, 2}
 
 
+@pytest.mark.parametrize("offset", [3, 4])
+def test_boundary_cut_moves_a_boundary_four_spacings_off_onto_the_crease(offset):
+    """A floor meets a wall at a concave 90° crease (grids of spacing h); the labels the samples
+    give put the boundary ``offset`` rows of the floor before the crease. The band (points with
+    another part among their nearest ``_BAND_NEIGHBOURS``) must reach the crease for the min cut to
+    move the boundary there: 32 neighbours (about 3.2 h) reach it from 3 rows, not from 4."""
+    from scipy.spatial import cKDTree
+
+    from pointparts.convexity._pipeline import _BAND_NEIGHBOURS, _GRAPH_NEIGHBOURS, _cut_boundaries
+    from pointparts.graph.neighborhood import symmetrize
+
+    h = 0.025
+    g = np.arange(40) * h
+    u, v = (a.ravel() for a in np.meshgrid(g, g))
+    floor = np.column_stack([u, v, np.zeros(u.size)])  # x from 0 to 39 h
+    wall = np.column_stack([np.full(u.size, 40 * h), v, u + h])  # x = 40 h, z from h up
+    pts = np.vstack([floor, wall])
+    nrm = np.vstack([np.tile([0.0, 0.0, 1.0], (u.size, 1)), np.tile([-1.0, 0.0, 0.0], (u.size, 1))])
+    on_wall = np.arange(len(pts)) >= u.size
+    node = np.where(on_wall | (pts[:, 0] > (39.5 - offset) * h), 2, 1)
+    nd, ni = cKDTree(pts).query(pts, k=_BAND_NEIGHBOURS + 1)
+    k = _GRAPH_NEIGHBOURS
+    rows = np.repeat(np.arange(len(pts)), k)
+    n = len(pts)
+    graph = symmetrize(csr_array((nd[:, 1:k + 1].ravel(), (rows, ni[:, 1:k + 1].ravel())), shape=(n, n)))
+    labels, _ = _cut_boundaries(pts, nrm, graph, node, ni[:, 1:], np.array([1, 2]))
+    assert np.array_equal(labels, np.where(on_wall, 2, 1))
+
+
 @pytest.mark.slow
 @pytest.mark.parametrize("name", ["dumbbell", "snowman", "cross", "ellipsoid"])
 def test_recovers_parts_of_synthetic_shapes(name):

@@ -64,8 +64,11 @@ log = logging.getLogger(__name__)
 _GRAPH_NEIGHBOURS = 8
 """Neighbours per sample, and per point, in the graphs the method builds."""
 
-_BAND_NEIGHBOURS = 32
-"""Neighbours per point that decide whether it lies on a boundary between parts."""
+_BAND_NEIGHBOURS = 64
+"""Neighbours per point that decide whether it lies on a boundary between parts: about 4.5 point
+spacings, a sample's cell at 20K points, so the min cut reaches a crease the samples' labels miss
+by a cell (16, 32, 48, 64, 96 cross-validated; 96 scores alike and queries half as much again:
+docs/CONVEXITY.md, "Fifteenth session")."""
 
 _MAX_HIDDEN = 0.1
 """An open cloud with more of its points hidden from its estimated viewpoint is not one view."""
