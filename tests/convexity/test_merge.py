@@ -191,8 +191,8 @@ def test_boundary_cut_does_not_swallow_a_small_part():
     """A 7 x 7 patch of a 40 x 40 grid lies almost wholly in the band: the cut must not shrink it away."""
     from scipy.spatial import cKDTree
 
-    from pointparts.convexity._pipeline import _cut_boundaries
-    from pointparts.graph.neighborhood import symmetrize
+    from pointparts.convexity._pipeline import _GRAPH_NEIGHBOURS, _cut_boundaries
+    from pointparts.graph.neighborhood import _knn_graph, symmetrize
 
     g = np.arange(40) * 0.025
     xx, yy = np.meshgrid(g, g)
@@ -200,9 +200,8 @@ def test_boundary_cut_does_not_swallow_a_small_part():
     nrm = np.tile([0.0, 0.0, 1.0], (len(pts), 1))
     inner = (np.abs(pts[:, 0] - 0.5) < 0.1) & (np.abs(pts[:, 1] - 0.5) < 0.1)
     node = np.where(inner, 2, 1)
-    nd, ni = cKDTree(pts).query(pts, k=33)
-    rows = np.repeat(np.arange(len(pts)), 8)
-    graph = symmetrize(csr_array((nd[:, 1:9].ravel(), (rows, ni[:, 1:9].ravel())), shape=(len(pts),) * 2))
+    ni = cKDTree(pts).query(pts, k=33)[1]
+    graph = symmetrize(_knn_graph(pts, _GRAPH_NEIGHBOURS))
     labels, band = _cut_boundaries(pts, nrm, graph, node, ni[:, 1:], np.array([1, 2]))
     assert band[inner].mean() > 0.9
     assert np.array_equal(labels[inner], node[inner])
@@ -218,7 +217,7 @@ def test_boundary_cut_moves_a_boundary_four_spacings_off_onto_the_crease(offset)
     from scipy.spatial import cKDTree
 
     from pointparts.convexity._pipeline import _BAND_NEIGHBOURS, _GRAPH_NEIGHBOURS, _cut_boundaries
-    from pointparts.graph.neighborhood import symmetrize
+    from pointparts.graph.neighborhood import _knn_graph, symmetrize
 
     h = 0.025
     g = np.arange(40) * h
@@ -229,11 +228,8 @@ def test_boundary_cut_moves_a_boundary_four_spacings_off_onto_the_crease(offset)
     nrm = np.vstack([np.tile([0.0, 0.0, 1.0], (u.size, 1)), np.tile([-1.0, 0.0, 0.0], (u.size, 1))])
     on_wall = np.arange(len(pts)) >= u.size
     node = np.where(on_wall | (pts[:, 0] > (39.5 - offset) * h), 2, 1)
-    nd, ni = cKDTree(pts).query(pts, k=_BAND_NEIGHBOURS + 1)
-    k = _GRAPH_NEIGHBOURS
-    rows = np.repeat(np.arange(len(pts)), k)
-    n = len(pts)
-    graph = symmetrize(csr_array((nd[:, 1:k + 1].ravel(), (rows, ni[:, 1:k + 1].ravel())), shape=(n, n)))
+    ni = cKDTree(pts).query(pts, k=_BAND_NEIGHBOURS + 1)[1]
+    graph = symmetrize(_knn_graph(pts, _GRAPH_NEIGHBOURS))
     labels, _ = _cut_boundaries(pts, nrm, graph, node, ni[:, 1:], np.array([1, 2]))
     assert np.array_equal(labels, np.where(on_wall, 2, 1))
 
