@@ -90,6 +90,55 @@ def test_size_order_splits_off_the_smallest_cluster_first():
     assert by_size.crease.tolist() == [0.02, 0.01, 0.03]
 
 
+def test_size_order_merges_a_small_piece_first_below_the_automatic_count():
+    """Pieces A, B of 20 samples and C of 2 in a chain A - B - C; 75 % of the A-B pairs see each
+    other, 65 % of the B-C pairs; τ = 1 allows no merge, so three parts are automatic.
+
+    For two parts the score order joins A and B (0.75 > 0.65), 400 pairs; the size order weighs
+    the doubt by the pairs joined: (1 - 0.75) · 400^0.25 = 1.118 against (1 - 0.65) · 40^0.25 =
+    0.880, and joins C to B (40 pairs).
+    """
+    sizes = [20, 20, 2]
+    pieces = np.repeat([0, 1, 2], sizes)
+    start = np.cumsum([0, *sizes])
+    vis = np.zeros((42, 42), dtype=bool)
+    for a in range(3):
+        vis[start[a]:start[a + 1], start[a]:start[a + 1]] = True
+    rng = np.random.default_rng(0)
+    for (a, b), seen in (((0, 1), 300), ((1, 2), 26)):
+        block = np.zeros(sizes[a] * sizes[b], dtype=bool)
+        block[rng.permutation(block.size)[:seen]] = True
+        vis[start[a]:start[a + 1], start[b]:start[b + 1]] = block.reshape(sizes[a], sizes[b])
+    vis |= vis.T
+    graph = _chain(42)
+    rule = dict(tau=1.0, crease_free=0.0, crease_free_ratio=None)
+    trees = {order: merge_pieces(pieces, vis, graph, 0.0 * graph, MergeRule(**rule, split_order=order))
+             for order in ("score", "size")}
+    assert trees["score"].n_auto == trees["size"].n_auto == 3
+    assert trees["score"].merges[0].tolist() == [0, 1]
+    assert trees["size"].merges[0].tolist() == [1, 2]
+    assert trees["size"].merges[1].tolist() == [0, 3]
+
+
+def test_a_carved_scan_orders_its_forced_merges_by_score(dumbbell, flat_plane, monkeypatch):
+    """The merges past the automatic count weigh the sizes on a closed cloud, not on a carved one."""
+    from pointparts.convexity import _pipeline
+
+    powers = []
+
+    def recording(*args, **kwargs):
+        powers.append(args[4].size_power)
+        return merge_pieces(*args, **kwargs)
+
+    monkeypatch.setattr(_pipeline, "merge_pieces", recording)
+    convexity_decomposition(dumbbell.points, dumbbell.normals, **FAST, n_runs=1)
+    dome = flat_plane.points.copy()
+    dome[:, 2] = -0.4 * (dome[:, :2] ** 2).sum(axis=1)
+    carved = convexity_decomposition(dome, flat_plane.normals, **FAST, n_runs=1)
+    assert carved.params["occupancy"].startswith("carved from")
+    assert powers == [MergeRule().size_power, 0.0] and MergeRule().size_power > 0
+
+
 def test_size_order_leaves_the_automatic_parts_alone(dumbbell):
     """The split order changes only the levels finer than the automatic count."""
     options = {order: ConvexityOptions(**FAST, split_order=order) for order in ("score", "size")}

@@ -65,7 +65,8 @@ class ConvexityOptions(MethodOptions):
                                     "samples' own normals only")
     split_order: str = option("size", OneOf(("score", "size")),
                               "with more parts than the merge criterion gives, undo first the merges "
-                              "made last, or those joining the smallest pair of clusters")
+                              "made last, or those joining the smallest pair of clusters; with fewer, "
+                              "merge first by score, or by doubt weighed by the clusters' sizes")
     max_points: int = option(50_000, Interval(int, MIN_POINTS),
                              "a larger cloud is decomposed on a random subset of this many points")
 

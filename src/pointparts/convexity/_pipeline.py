@@ -59,6 +59,9 @@ __all__ = ["ConvexityOptions", "convexity_decomposition"]
 _PLATE = "a plate (points on a plane)"
 """The occupancy of points on one plane (``params["occupancy"]``)."""
 
+_CARVED = "carved from"
+"""How the occupancy of a scan carved along its sensor's rays begins (``params["occupancy"]``)."""
+
 log = logging.getLogger(__name__)
 
 _GRAPH_NEIGHBOURS = 8
@@ -190,7 +193,7 @@ def run(points: np.ndarray, normals: np.ndarray | None, options: ConvexityOption
     with stage("lines of sight"):
         samples = _Samples.build(points, normals, grid, options)
     with stage("pieces and merges"):
-        pieces, merge, k = _pieces_and_merges(samples, grid, options, n_parts, rng, plate=occupancy == _PLATE)
+        pieces, merge, k = _pieces_and_merges(samples, grid, options, n_parts, rng, occupancy)
         tree_nodes = _part_tree(merge, int(pieces.max()) + 1, k, max_depth)
     with stage("labels of every point"):
         result = _label_points(points, normals, samples, pieces, merge, tree_nodes, boundary, near)
@@ -317,13 +320,16 @@ class _Samples:
 
 
 def _pieces_and_merges(samples: _Samples, grid: OccupancyGrid, options: ConvexityOptions, n_parts: int | None,
-                       rng: np.random.Generator, plate: bool = False) -> tuple[np.ndarray, MergeTree, int]:
+                       rng: np.random.Generator, occupancy: str) -> tuple[np.ndarray, MergeTree, int]:
     """Over-segment the samples and merge the pieces; return pieces, merge tree and the part count.
 
     The over-segmentation's k-means is run ``n_runs`` times on one spectral embedding and every
     run merged; the run kept is the medoid, the one whose parts (at its own count) are nearest
     to the others' in Rand Index, so that one unlucky k-means start does not decide the parts.
-    A plate has one side: no crease-free merge (which joins the two sides of a wall) applies.
+    ``occupancy`` says how the grid was made (``params["occupancy"]``). A plate has one side: no
+    crease-free merge (which joins the two sides of a wall) applies. On a carved scan the merges
+    past the automatic count go by score alone (``MergeRule.size_power`` 0: shadows, not parts,
+    keep the large pieces of one surface apart there).
     """
     s = len(samples.index)
     n_pieces = min(max(options.n_pieces, (n_parts or 0) + 4), s)
@@ -331,8 +337,10 @@ def _pieces_and_merges(samples: _Samples, grid: OccupancyGrid, options: Convexit
                                  sigma=options.sigma)
     radius = None if options.thickness_ratio is None else grid.inner_radius(samples.points, samples.normals)
     rule = options.merge_rule
-    if plate:
+    if occupancy == _PLATE:
         rule = replace(rule, crease_free=0.0, crease_free_ratio=None)
+    if occupancy.startswith(_CARVED):
+        rule = replace(rule, size_power=0.0)
     visible = samples.visibility.astype(np.float64)  # once for every run's tables
     runs, parts = [], []
     for seed in rng.integers(2**31 - 1, size=options.n_runs):

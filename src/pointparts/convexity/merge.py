@@ -200,12 +200,20 @@ class MergeRule:
         Which allowed merges are undone first when more parts than :attr:`MergeTree.n_auto`
         are asked for: the last made (the lowest scores), or those whose two clusters have the
         smallest product of sizes (a wrong cut then separates the fewest pairs of samples).
+        And which merges come first past :attr:`MergeTree.n_auto` (fewer parts): the best
+        scores, or the least doubt (1 - score) weighed by the product of the two sizes to the
+        power ``size_power`` (a wrong merge of two small clusters joins few pairs).
     crease_free_ratio : float or None, default=3.0
         A boundary whose mean crease is below this multiple of the mean crease inside the two
         clusters, or of ``crease_free`` where that is less, is crease free too (a faceted wall
         creases its own pieces as much as their boundary; depth noise, which creases every edge,
         cannot raise the threshold past ``crease_free_ratio · crease_free``); None:
         ``crease_free`` alone.
+    size_power : float, default=0.25
+        The power of the sizes in that order past :attr:`MergeTree.n_auto` (0, 0.25, 0.5 and 1
+        cross-validated with the people's counts: docs/CONVEXITY.md, "Sixteenth session"); 0:
+        by score alone, as the method orders a carved scan, whose shadows leave the large
+        pieces of one surface seeing each other little.
     """
 
     tau: float = 0.9
@@ -217,12 +225,14 @@ class MergeRule:
     crease_free_thickness_ratio: float | None = None
     split_order: str = "size"
     crease_free_ratio: float | None = 3.0
+    size_power: float = 0.25
 
     def __post_init__(self) -> None:
         check_float(self.tau, name="tau", low=0.0, high=1.0)
         check_float(self.kappa, name="kappa", low=0.0)
         check_float(self.crease_free, name="crease_free", low=0.0)
         check_float(self.crease_weight, name="crease_weight", low=0.0)
+        check_float(self.size_power, name="size_power", low=0.0)
         check_option(self.measure, ("union", "cross"), name="measure")
         check_option(self.split_order, ("score", "size"), name="split_order")
         for name in ("thickness_ratio", "crease_free_thickness_ratio", "crease_free_ratio"):
@@ -327,8 +337,8 @@ def merge_pieces(pieces: np.ndarray, visibility: np.ndarray, graph: csr_array, c
     sample pairs and ``crease`` the mean of the concave angular distance over the graph edges
     between them. Merges that :class:`MergeRule` allows (weakly convex and uncreased, or crease
     free, and of similar thickness) come first; the number of clusters when none is left is
-    :attr:`MergeTree.n_auto`. The remaining merges, still best first (non-adjacent clusters
-    last), complete the tree.
+    :attr:`MergeTree.n_auto`. The remaining merges, best first in the order of
+    ``rule.split_order`` (non-adjacent clusters last), complete the tree.
 
     Parameters
     ----------
@@ -378,7 +388,11 @@ def merge_pieces(pieces: np.ndarray, visibility: np.ndarray, graph: csr_array, c
         if allowed.any():
             pick = np.where(allowed, score, -np.inf)
         elif adjacent.any():  # only cut edges are counted, so no cluster is adjacent to itself
-            pick = np.where(adjacent, score, -np.inf)
+            order = score
+            if rule.split_order == "size" and rule.size_power > 0:  # least doubt per pair joined
+                size = state.size[ids]  # (doubt at least 1e-6: the sizes break its ties)
+                order = -np.maximum(1.0 - score, 1e-6) * np.outer(size, size) ** rule.size_power
+            pick = np.where(adjacent, order, -np.inf)
         else:
             pick = score
         flat = int(np.argmax(pick))
