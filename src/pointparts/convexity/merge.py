@@ -210,7 +210,7 @@ class MergeRule:
         cannot raise the threshold past ``crease_free_ratio · crease_free``); None:
         ``crease_free`` alone.
     size_power : float, default=0.25
-        The power of the sizes in that order past :attr:`MergeTree.n_auto` (0, 0.25, 0.5 and 1
+        The power of the sizes in that order past :attr:`MergeTree.n_auto` (0 to 1
         cross-validated with the people's counts: docs/CONVEXITY.md, "Sixteenth session"); 0:
         by score alone, as the method orders a carved scan, whose shadows leave the large
         pieces of one surface seeing each other little.
