@@ -60,7 +60,8 @@ _PLATE = "a plate (points on a plane)"
 """The occupancy of points on one plane (``params["occupancy"]``)."""
 
 _CARVED = "carved from"
-"""How the occupancy of a scan carved along its sensor's rays begins (``params["occupancy"]``)."""
+"""The start of the occupancy of a scan carved along its sensor's rays (``params["occupancy"]``:
+"carved from the given viewpoint", and so on); the merge order reads it."""
 
 log = logging.getLogger(__name__)
 
@@ -233,7 +234,7 @@ def _occupancy(points: np.ndarray, normals: np.ndarray, viewpoint: np.ndarray | 
     if viewpoint is not None:
         views = np.unique(viewpoint, axis=0)
         hidden = hidden_from(points, views[0]) if len(views) == 1 else 1.0
-        single, source = viewpoint, "carved from the given viewpoint"
+        single, source = viewpoint, f"{_CARVED} the given viewpoint"
     if viewpoint is None or hidden > _MAX_HIDDEN:
         grid = _occupancy_grid(points, normals, resolution=options.resolution, rng=rng, decide_open=False,
                                distances=distances)
@@ -241,7 +242,7 @@ def _occupancy(points: np.ndarray, normals: np.ndarray, viewpoint: np.ndarray | 
             return grid, normals, "winding number"
     if viewpoint is None:
         estimate, hidden = estimate_viewpoint(points)
-        single, source = np.broadcast_to(estimate, points.shape), "carved from an estimated viewpoint"
+        single, source = np.broadcast_to(estimate, points.shape), f"{_CARVED} an estimated viewpoint"
     if hidden <= _MAX_HIDDEN:
         log.debug("convexity: a single view (%.1f%% of the points hidden from %s at %s in the unit frame): "
                   "occupancy carved along its rays", 100 * hidden, "the estimated viewpoint"
@@ -256,7 +257,7 @@ def _occupancy(points: np.ndarray, normals: np.ndarray, viewpoint: np.ndarray | 
     log.debug("convexity: the cloud encloses no volume; occupancy carved from its %d viewpoints",
               len(np.unique(viewpoint, axis=0)))
     grid = carved_grid(points, viewpoint, resolution=options.resolution, random_state=rng)
-    return grid, orient_towards(points, normals, viewpoint), "carved from the given viewpoints"
+    return grid, orient_towards(points, normals, viewpoint), f"{_CARVED} the given viewpoints"
 
 
 def _behind(points: np.ndarray, viewpoint: np.ndarray) -> bool:
