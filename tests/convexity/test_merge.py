@@ -11,7 +11,7 @@ from scipy.sparse import csr_array
 
 from pointparts import ConvexityOptions, PartDecomposer, datasets, decompose
 from pointparts.convexity import MergeRule, convexity_decomposition, merge_pieces, over_segment
-from pointparts.convexity._pipeline import _medoid
+from pointparts.convexity._pipeline import _medoid, _Neighbours
 from pointparts.convexity.merge import (
     MergeTree,
     _plus_plus_start,
@@ -388,6 +388,19 @@ def test_large_cloud_is_decomposed_on_a_subset_and_every_point_labelled():
     perm = np.random.default_rng(4).permutation(6000)
     shuffled = convexity_decomposition(shape.points[perm], shape.normals[perm], max_points=2000, **FAST)
     assert rand_index_error(shuffled.labels, sub.labels[perm]) < 0.01
+
+
+def test_every_left_out_point_finds_its_nearest_kept_point_near_or_far():
+    """The expansion's query looks a few spacings far first, then without a bound: a point left
+    out 50 spacings from every kept point (a stray) gets its nearest all the same."""
+    rng = np.random.default_rng(2)
+    points = rng.uniform(size=(3000, 3))
+    points[-3:] = [[60.0, 0.5, 0.5], [-40.0, 0.2, 0.9], [0.5, 0.5, 0.5]]
+    keep = np.sort(rng.choice(2997, 1000, replace=False))
+    near = _Neighbours.of(points[keep])
+    brute = np.argmin(((points[:, None, :] - points[keep][None, :, :]) ** 2).sum(axis=2), axis=1)
+    found = near.nearest(points, keep)
+    assert np.array_equal(found, brute) and np.array_equal(found[keep], np.arange(1000))
 
 
 def test_normals_are_estimated_only_where_a_large_cloud_is_read(monkeypatch):

@@ -74,6 +74,9 @@ spacings, a sample's cell at 20K points, so the min cut reaches a crease the sam
 by a cell (16, 32, 48, 64, 96 cross-validated; 96 scores alike and queries half as much again:
 docs/CONVEXITY.md, "Fifteenth session")."""
 
+_NEAREST_REACH = 4.0
+"""Kept points' median spacings within which a left-out point's nearest kept point is looked for first."""
+
 _MAX_HIDDEN = 0.1
 """An open cloud with more of its points hidden from its estimated viewpoint is not one view."""
 
@@ -283,13 +286,25 @@ class _Neighbours:
 
     def nearest(self, points: np.ndarray, keep: np.ndarray) -> np.ndarray:
         """(n,) position in ``keep`` of the nearest of the tree's points (``points[keep]``) to every point
-        (n, 3): a kept point is its own nearest, the others are queried."""
+        (n, 3): a kept point is its own nearest, the others are queried.
+
+        The query first looks no farther than ``_NEAREST_REACH`` spacings of the kept points (the
+        k-d tree then prunes sooner: 0.30 s instead of 0.36 s for 950,000 points of a million), and
+        asks again without a bound for the few it leaves (strays, holes): the same nearest points.
+        """
         nearest = np.empty(len(points), dtype=np.int64)
         nearest[keep] = np.arange(len(keep))
-        others = np.ones(len(points), dtype=bool)
-        others[keep] = False
-        if others.any():
-            nearest[others] = self.tree.query(points[others], workers=query_threads())[1]
+        left_out = np.ones(len(points), dtype=bool)
+        left_out[keep] = False
+        others = np.flatnonzero(left_out)
+        if len(others):
+            reach = _NEAREST_REACH * float(np.median(self.distances[:, 1]))
+            distance, found = self.tree.query(points[others], distance_upper_bound=reach,
+                                              workers=query_threads())
+            far = ~np.isfinite(distance)
+            if far.any():
+                found[far] = self.tree.query(points[others[far]], workers=query_threads())[1]
+            nearest[others] = found
         return nearest
 
 
