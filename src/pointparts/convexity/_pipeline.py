@@ -290,7 +290,8 @@ class _Neighbours:
 
         The query first looks no farther than ``_NEAREST_REACH`` spacings of the kept points (the
         k-d tree then prunes sooner: 0.30 s instead of 0.36 s for 950,000 points of a million), and
-        asks again without a bound for the few it leaves (strays, holes): the same nearest points.
+        asks again without a bound for the few it leaves (strays, holes): the same nearest points
+        (where two kept points are exactly as near, either may be the one found).
         """
         nearest = np.empty(len(points), dtype=np.int64)
         nearest[keep] = np.arange(len(keep))
