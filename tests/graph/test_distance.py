@@ -299,3 +299,18 @@ def test_chord_kinks_of_a_dense_cloud_read_twenty_points_per_sample():
     assert len(points) > 20 * 40
     assert kinks[19, 20] == pytest.approx(1.0)  # from x = 0.4875 to 0.5125, over the step
     assert np.count_nonzero(kinks) == 2  # that edge, both ways
+
+
+def test_chord_kinks_ignore_normals_that_flip_sign_on_one_plane():
+    """Two points of the plane z = 0 (one lifted 0.0002 by noise) whose normals disagree in sign.
+
+    A mesh's flipped faces or a sheet of no thickness give such pairs; the "sum" term (0.0004)
+    is 4 % of their distance, so they are no crease (a kink of 2 before). Two faces of a slot
+    0.01 wide that face each other are one.
+    """
+    sheet = np.array([[0.49, 0.0, 0.0], [0.5, 0.0, 0.0002]])
+    flipped = np.array([[0.0, 0.0, 1.0], [0.0, 0.0, -1.0]])
+    assert is_concave(sheet[:1], flipped[:1], sheet[1:], flipped[1:], rule="sum")[0]
+    assert _kink(sheet, flipped, sheet[0], sheet[1]) == 0.0
+    slot = np.array([[0.49, 0.0, 0.0], [0.5, 0.0, 0.01]])  # the floor and the ceiling of a slot
+    assert _kink(slot, flipped, slot[0], slot[1]) == pytest.approx(2.0)

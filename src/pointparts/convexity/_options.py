@@ -32,7 +32,7 @@ class ConvexityOptions(MethodOptions):
     n_samples: int = option(1000, Interval(int, 10), "farthest-point samples whose visibility is computed")
     resolution: int = option(128, Interval(int, 4), "cells along the longest side of the occupancy grid")
     n_pieces: int = option(24, Interval(int, 1), "pieces of the over-segmentation (at least n_parts + 4)")
-    n_runs: int = option(9, Interval(int, 1), "k-means runs of the over-segmentation, each merged; the run "
+    n_runs: int = option(15, Interval(int, 1), "k-means runs of the over-segmentation, each merged; the run "
                          "whose parts agree most with the others' is kept")
     tau: float = option(0.9, Interval(float, 0.0, 1.0), "weak-convexity threshold of a merge (visible pairs)",
                         symbol="τ")
@@ -57,7 +57,7 @@ class ConvexityOptions(MethodOptions):
         "of crease_free) merge as crease free too (a faceted wall); none: crease_free alone")
     sigma: float = option(0.5, Interval(float, 1e-9), "width of the over-segmentation's distance kernel, a "
                           "fraction of the mean distance", symbol="σ")
-    geodesic_weight: float = option(0.5, Interval(float, 0.0, 1.0),
+    geodesic_weight: float = option(0.35, Interval(float, 0.0, 1.0),
                                     "weight of the geodesic term in the over-segmentation's distance")
     min_kink: float | None = option(0.3, Interval(float, 0.0, 2.0, allow_none=True),
                                     "smallest concave kink between neighbouring points that creases the "

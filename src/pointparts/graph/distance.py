@@ -159,6 +159,11 @@ def edge_distances(graph: csr_array, points: np.ndarray, normals: np.ndarray, *,
                            variation_weight=variation_weight, colors=colors, color_weight=color_weight)
 
 
+_KINK_TILT = 0.05
+"""A kink's pair is concave when its "sum" term exceeds this fraction of its distance: two points of one
+plane whose normals disagree in sign (a mesh's flipped faces, a sheet of no thickness) are no crease."""
+
+
 def _chord_kinks(graph: csr_array, index: np.ndarray, points: np.ndarray, normals: np.ndarray, *,
                 floor: float = 0.3, points_per_sample: int | None = 20) -> csr_array:
     """The sharpest concave kink of the surface along every edge of a graph of samples.
@@ -167,7 +172,9 @@ def _chord_kinks(graph: csr_array, index: np.ndarray, points: np.ndarray, normal
     of about half the points' spacing; every step is snapped to its nearest point (of at most
     ``points_per_sample`` points a sample, so that a denser cloud is read at the same scale), and the
     kink between consecutive points is their angular distance ``1 - N · N'`` where the pair is
-    concave by the "sum" rule of :func:`is_concave`, 0 where it is convex (the "either" rule,
+    concave by the "sum" rule of :func:`is_concave` by more than ``_KINK_TILT`` of their
+    distance (two points of one plane whose normals disagree in sign, a mesh's flipped faces,
+    are no crease), 0 where it is convex (the "either" rule,
     which one noisy point above the other's tangent plane satisfies, turns a sharp convex edge
     of a noisy scan into a kink). A step narrower than the samples' spacing (a shaft's
     shoulder) turns a concave and a convex corner between two samples whose own normals are
@@ -224,7 +231,10 @@ def _chord_kinks(graph: csr_array, index: np.ndarray, points: np.ndarray, normal
     near = read[near.reshape(len(start), steps + 1)]
     near[:, 0], near[:, -1] = start, end
     a, b = near[:, :-1].ravel(), near[:, 1:].ravel()
-    kink, _ = _angular_distances(points, normals, a, b, eta_convex=0.0, concavity="sum")
+    d = points[b] - points[a]
+    bend = np.einsum("ij,ij->i", d, normals[a] - normals[b])  # the "sum" rule's term
+    cos = np.einsum("ij,ij->i", normals[a], normals[b])
+    kink = np.where(bend > _KINK_TILT * np.linalg.norm(d, axis=1), 1.0 - cos, 0.0)
     kink = np.where(kink >= floor, kink, 0.0).reshape(len(start), steps).max(axis=1)
     return csr_array((kink[edge_pair], (coo.row, coo.col)), shape=graph.shape)
 
