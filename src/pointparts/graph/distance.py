@@ -19,7 +19,7 @@ __all__ = ["EdgeDistances", "edge_distances", "is_concave"]
 
 
 def is_concave(points_i: np.ndarray, normals_i: np.ndarray, points_j: np.ndarray, normals_j: np.ndarray,
-               *, tol: float = 0.0, rule: str = "either") -> np.ndarray:
+               *, tol: float | np.ndarray = 0.0, rule: str = "either") -> np.ndarray:
     """Symmetric concavity test of point pairs.
 
     With outward normals the surface bends away from a convex pair (each point lies below
@@ -36,8 +36,8 @@ def is_concave(points_i: np.ndarray, normals_i: np.ndarray, points_j: np.ndarray
     points_i, points_j : (e, 3) float64
     normals_i, normals_j : (e, 3) float64
         Unit outward normals.
-    tol : float, default=0
-        Tolerance τ_c; flat pairs count as convex.
+    tol : float or (e,) float64, default=0
+        Tolerance τ_c, one for all pairs or one per pair; flat pairs count as convex.
     rule : {"either", "sum"}, default="either"
 
     Returns
@@ -231,16 +231,14 @@ def _chord_kinks(graph: csr_array, index: np.ndarray, points: np.ndarray, normal
     near = read[near.reshape(len(start), steps + 1)]
     near[:, 0], near[:, -1] = start, end
     a, b = near[:, :-1].ravel(), near[:, 1:].ravel()
-    d = points[b] - points[a]
-    bend = np.einsum("ij,ij->i", d, normals[a] - normals[b])  # the "sum" rule's term
-    cos = np.einsum("ij,ij->i", normals[a], normals[b])
-    kink = np.where(bend > _KINK_TILT * np.linalg.norm(d, axis=1), 1.0 - cos, 0.0)
+    tilt = _KINK_TILT * np.linalg.norm(points[b] - points[a], axis=1)
+    kink, _ = _angular_distances(points, normals, a, b, eta_convex=0.0, tol=tilt, concavity="sum")
     kink = np.where(kink >= floor, kink, 0.0).reshape(len(start), steps).max(axis=1)
     return csr_array((kink[edge_pair], (coo.row, coo.col)), shape=graph.shape)
 
 
 def _angular_distances(points: np.ndarray, normals: np.ndarray, i: np.ndarray, j: np.ndarray, *,
-                       eta_convex: float = 0.1, eta_concave: float = 1.0, tol: float = 0.0,
+                       eta_convex: float = 0.1, eta_concave: float = 1.0, tol: float | np.ndarray = 0.0,
                        concavity: str = "either") -> tuple[np.ndarray, np.ndarray]:
     """Angular term (e,) of :func:`edge_distances` on the edges i[e] -> j[e]; also which are concave (e,)."""
     concave = is_concave(points[i], normals[i], points[j], normals[j], tol=tol, rule=concavity)
