@@ -173,6 +173,33 @@ def test_merge_stops_at_a_concave_crease_even_when_convex():
     assert merge_pieces(np.repeat([0, 1, 2, 3], 2), vis, graph, crease, MergeRule(kappa=1.0)).n_auto == 1
 
 
+def test_a_crease_between_crumpled_pieces_that_all_see_each_other_is_a_wrinkle():
+    """A crease of 0.9 between {0,1,2,3} and {4,5,6,7}, every pair visible, every other edge creased 0.1.
+
+    The surface creases everywhere (a chin, the folds of a neck) and the union is convex: one
+    part. The same crease between smooth sides is a step (a shaft's shoulder), and with one
+    blind pair of 16 between the halves (0.9375 visible, under ``wrinkle_visibility`` = 0.98)
+    the crease counts again.
+    """
+    pieces = np.repeat([0, 1, 2, 3], 2)
+    rows = np.arange(7)
+    crumpled = csr_array((np.where(rows == 3, 0.9, 0.1), (rows, rows + 1)), shape=(8, 8))
+    crumpled = csr_array(crumpled + crumpled.T)
+    step = csr_array((np.array([0.9, 0.9]), (np.array([3, 4]), np.array([4, 3]))), shape=(8, 8))
+    rule = MergeRule(kappa=0.1)
+    vis = np.ones((8, 8), bool)
+    assert merge_pieces(pieces, vis, _chain(8), crumpled, rule).n_auto == 1
+    assert merge_pieces(pieces, vis, _chain(8), step, rule).n_auto == 2
+    blind = MergeRule(kappa=0.1, wrinkle_visibility=None)
+    assert merge_pieces(pieces, vis, _chain(8), crumpled, blind).n_auto == 2
+    vis[0, 7] = vis[7, 0] = False
+    assert merge_pieces(pieces, vis, _chain(8), crumpled, rule).n_auto == 2
+    lower = MergeRule(kappa=0.1, wrinkle_visibility=0.9)
+    assert merge_pieces(pieces, vis, _chain(8), crumpled, lower).n_auto == 1
+    with pytest.raises(InvalidInputError, match="wrinkle_visibility"):
+        MergeRule(wrinkle_visibility=1.5)
+
+
 def test_a_boundary_as_creased_as_its_faceted_sides_is_crease_free():
     """Two sides of a wall that cannot see each other, every edge inside each creased 0.03.
 

@@ -42,6 +42,10 @@ class ConvexityOptions(MethodOptions):
     crease_free: float = option(0.02, Interval(float, 0.0),
                                 "boundaries whose mean concave angular distance is below this merge even "
                                 "when their union is not weakly convex (two sides of a wall)")
+    wrinkle_visibility: float | None = option(
+        0.98, Interval(float, 0.0, 1.0, allow_none=True),
+        "visible pairs from which a merge crosses a boundary creased more than kappa (the union is "
+        "convex, its crease a wrinkle the lines of sight pass under); none: kappa always applies")
     measure: str = option("cross", OneOf(("cross", "union")),
                           "visible pairs between the two parts, or within their union")
     thickness_ratio: float | None = option(2.0, Interval(float, 1.0, allow_none=True),
@@ -79,4 +83,5 @@ class ConvexityOptions(MethodOptions):
                          thickness_ratio=self.thickness_ratio,
                          crease_free_thickness_ratio=self.crease_free_thickness_ratio,
                          split_order=self.split_order,
-                         crease_free_ratio=self.crease_free_ratio)
+                         crease_free_ratio=self.crease_free_ratio,
+                         wrinkle_visibility=self.wrinkle_visibility)

@@ -344,7 +344,8 @@ def _pieces_and_merges(samples: _Samples, grid: OccupancyGrid, options: Convexit
     run merged; the run kept is the medoid, the one whose parts (at its own count) are nearest
     to the others' in Rand Index, so that one unlucky k-means start does not decide the parts.
     ``occupancy`` says how the grid was made (``params["occupancy"]``). A plate has one side: no
-    crease-free merge (which joins the two sides of a wall) applies. On a carved scan the merges
+    crease-free merge (which joins the two sides of a wall) applies, nor the wrinkle rule, which
+    reads ``crease_free`` as the crease of a crumpled surface. On a carved scan the merges
     past the automatic count go by score alone (``MergeRule.size_power`` 0: shadows, not parts,
     keep the large pieces of one surface apart there).
     """
@@ -355,7 +356,7 @@ def _pieces_and_merges(samples: _Samples, grid: OccupancyGrid, options: Convexit
     radius = None if options.thickness_ratio is None else grid.inner_radius(samples.points, samples.normals)
     rule = options.merge_rule
     if occupancy == _PLATE:
-        rule = replace(rule, crease_free=0.0, crease_free_ratio=None)
+        rule = replace(rule, crease_free=0.0, crease_free_ratio=None, wrinkle_visibility=None)
     if occupancy.startswith(_CARVED):
         rule = replace(rule, size_power=0.0)
     visible = samples.visibility.astype(np.float64)  # once for every run's tables

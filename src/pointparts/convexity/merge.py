@@ -184,6 +184,13 @@ class MergeRule:
     crease_free : float, default=0.02
         Merges whose mean crease is below this are allowed whatever their convexity (the two
         sides of a thin wall, a cup's body).
+    wrinkle_visibility : float or None, default=0.98
+        A merge whose fraction of visible pairs (``measure``) is at least this, between clusters
+        whose own surface creases (the mean crease of the edges inside the two at least
+        ``crease_free``), is convex whatever its boundary's crease: nearly every line of sight
+        between the two runs inside, so the crease is one more wrinkle of a crumpled convex
+        surface (a chin, the folds of a neck), not a boundary people cut. A sharp step between
+        two smooth surfaces (a shaft's shoulder) still counts. None: κ always applies.
     crease_weight : float, default=0.5
         Weight of the crease in the merge order.
     measure : {"union", "cross"}, default="cross"
@@ -219,6 +226,7 @@ class MergeRule:
     tau: float = 0.9
     kappa: float = 0.2
     crease_free: float = 0.02
+    wrinkle_visibility: float | None = 0.98
     crease_weight: float = 0.5
     measure: str = "cross"
     thickness_ratio: float | None = None
@@ -235,6 +243,8 @@ class MergeRule:
         check_float(self.size_power, name="size_power", low=0.0)
         check_option(self.measure, ("union", "cross"), name="measure")
         check_option(self.split_order, ("score", "size"), name="split_order")
+        if self.wrinkle_visibility is not None:
+            check_float(self.wrinkle_visibility, name="wrinkle_visibility", low=0.0, high=1.0)
         for name in ("thickness_ratio", "crease_free_thickness_ratio", "crease_free_ratio"):
             if getattr(self, name) is not None:
                 check_float(getattr(self, name), name=name, low=1.0)
@@ -291,12 +301,15 @@ class _MergeState:
         crease = np.where(adjacent, (sub_crease + sub_crease.T) / np.maximum(n_edges, 1.0), np.inf)
         score = union - rule.crease_weight * np.where(adjacent, crease, 0.0)
         np.fill_diagonal(score, -np.inf)
-        convex = (union >= rule.tau) & (crease <= rule.kappa)
+        inner_edges, inner_crease = self.inner_edges[ids], self.inner_crease[ids]
+        inner = ((inner_crease[:, None] + inner_crease[None, :])
+                 / np.maximum(inner_edges[:, None] + inner_edges[None, :], 1.0))
+        creased = crease > rule.kappa
+        if rule.wrinkle_visibility is not None:  # a crumpled convex surface: its creases are wrinkles
+            creased &= (union < rule.wrinkle_visibility) | (inner < rule.crease_free)
+        convex = (union >= rule.tau) & ~creased
         uncreased = crease < rule.crease_free
         if rule.crease_free_ratio is not None:
-            inner_edges, inner_crease = self.inner_edges[ids], self.inner_crease[ids]
-            inner = ((inner_crease[:, None] + inner_crease[None, :])
-                     / np.maximum(inner_edges[:, None] + inner_edges[None, :], 1.0))
             uncreased |= crease < rule.crease_free_ratio * np.minimum(inner, rule.crease_free)
         if rule.thickness_ratio is not None:
             mean_log = self.log_radius[ids] / size
