@@ -44,8 +44,9 @@ class ConvexityOptions(MethodOptions):
                                 "when their union is not weakly convex (two sides of a wall)")
     wrinkle_visibility: float | None = option(
         0.98, Interval(float, 0.0, 1.0, allow_none=True),
-        "visible pairs from which a merge crosses a boundary creased more than kappa (the union is "
-        "convex, its crease a wrinkle the lines of sight pass under); none: kappa always applies")
+        "visible pairs from which a merge of parts whose own surface creases (by crease_free or more) "
+        "crosses a boundary creased more than kappa (the union is convex, its crease one more wrinkle); "
+        "none: kappa always applies")
     measure: str = option("cross", OneOf(("cross", "union")),
                           "visible pairs between the two parts, or within their union")
     thickness_ratio: float | None = option(2.0, Interval(float, 1.0, allow_none=True),
