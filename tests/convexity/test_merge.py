@@ -201,7 +201,7 @@ def test_a_crease_between_crumpled_pieces_that_all_see_each_other_is_a_wrinkle()
 
 
 def test_a_boundary_as_creased_as_its_faceted_sides_is_crease_free():
-    """Two sides of a wall that cannot see each other, every edge inside each creased 0.03.
+    """Two sides of a wall in sight only over its rim (one pair of 16), every edge inside each creased 0.03.
 
     Their boundary's crease, 0.05, is above ``crease_free`` (0.02) but below three times the
     crease inside them, or than three times ``crease_free`` where that is less (0.06): with
@@ -209,6 +209,7 @@ def test_a_boundary_as_creased_as_its_faceted_sides_is_crease_free():
     real, if faint, crease between two smooth parts) stay apart.
     """
     blind = np.kron(np.eye(2, dtype=bool), np.ones((4, 4), bool))
+    blind[3, 4] = blind[4, 3] = True
     two = np.repeat([0, 1], 4)
     rows = np.array([0, 1, 2, 4, 5, 6, 3])
     values = np.array([0.03] * 6 + [0.05])
@@ -224,6 +225,28 @@ def test_a_boundary_as_creased_as_its_faceted_sides_is_crease_free():
     noisy = csr_array((np.array([0.1] * 6 + [0.08]), (rows, rows + 1)), shape=(8, 8))
     noisy = csr_array(noisy + noisy.T)
     assert merge_pieces(two, blind, _chain(8), noisy, MergeRule(crease_free_ratio=3.0)).n_auto == 2
+
+
+def test_a_crease_free_merge_needs_its_two_sides_to_see_each_other():
+    """Two halves of four samples joined along an uncreased edge, each convex.
+
+    Blind to each other (a hinge between a temple and a frame), they are crease free and merge
+    without a floor, and stay apart with ``crease_free_visibility=0.1`` (the default is 0.05).
+    With 2 of their 16 pairs in sight (0.125, two sides of a wall over its rim) they merge
+    again; at a floor of 0.2 they do not.
+    """
+    blind = np.kron(np.eye(2, dtype=bool), np.ones((4, 4), bool))
+    two = np.repeat([0, 1], 4)
+    smooth = csr_array((8, 8))
+    assert merge_pieces(two, blind, _chain(8), smooth, MergeRule(crease_free_visibility=None)).n_auto == 1
+    floor = MergeRule(crease_free_visibility=0.1)
+    assert merge_pieces(two, blind, _chain(8), smooth, floor).n_auto == 2
+    rim = blind.copy()
+    rim[[3, 2], [4, 5]] = rim[[4, 5], [3, 2]] = True
+    assert merge_pieces(two, rim, _chain(8), smooth, floor).n_auto == 1
+    assert merge_pieces(two, rim, _chain(8), smooth, MergeRule(crease_free_visibility=0.2)).n_auto == 2
+    with pytest.raises(InvalidInputError, match="crease_free_visibility"):
+        MergeRule(crease_free_visibility=-0.1)
 
 
 def test_merge_stops_at_weak_convexity():
@@ -251,8 +274,10 @@ def test_merge_stops_between_thin_and_thick_pieces():
     # (a cone's tip, a cube's corners).
     assert merge_pieces(pieces, np.ones((8, 8), bool), _chain(8), csr_array((8, 8)),
                         MergeRule(thickness_ratio=2.0), radius=radius).n_auto == 1
-    # Crease-free merges (the two sides of one wall) need closer thickness than convex ones.
+    # Crease-free merges (the two sides of one wall, in sight over its rim) need closer
+    # thickness than convex ones.
     blind = np.kron(np.eye(2, dtype=bool), np.ones((4, 4), bool))
+    blind[3, 4] = blind[4, 3] = True
     two = np.repeat([0, 1], 4)
     thicker = np.repeat([1.8, 1.0], 4)
     wall = MergeRule(crease_free=0.02, thickness_ratio=2.0)

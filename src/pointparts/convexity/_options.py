@@ -42,6 +42,11 @@ class ConvexityOptions(MethodOptions):
     crease_free: float = option(0.02, Interval(float, 0.0),
                                 "boundaries whose mean concave angular distance is below this merge even "
                                 "when their union is not weakly convex (two sides of a wall)")
+    crease_free_visibility: float | None = option(
+        0.05, Interval(float, 0.0, 1.0, allow_none=True),
+        "smallest fraction of visible pairs between the two parts of a crease-free merge (two sides "
+        "of a wall see each other over its rim; a carved scan's shadows hide them, so not there); "
+        "none: no floor")
     wrinkle_visibility: float | None = option(
         0.98, Interval(float, 0.0, 1.0, allow_none=True),
         "visible pairs from which a merge of parts whose own surface creases (by crease_free or more) "
@@ -85,4 +90,5 @@ class ConvexityOptions(MethodOptions):
                          crease_free_thickness_ratio=self.crease_free_thickness_ratio,
                          split_order=self.split_order,
                          crease_free_ratio=self.crease_free_ratio,
-                         wrinkle_visibility=self.wrinkle_visibility)
+                         wrinkle_visibility=self.wrinkle_visibility,
+                         crease_free_visibility=self.crease_free_visibility)

@@ -347,7 +347,8 @@ def _pieces_and_merges(samples: _Samples, grid: OccupancyGrid, options: Convexit
     crease-free merge (which joins the two sides of a wall) applies, nor the wrinkle rule, which
     reads ``crease_free`` as the crease of a crumpled surface. On a carved scan the merges
     past the automatic count go by score alone (``MergeRule.size_power`` 0: shadows, not parts,
-    keep the large pieces of one surface apart there).
+    keep the large pieces of one surface apart there), and for the same reason a crease-free
+    merge needs no visible pairs (``crease_free_visibility``).
     """
     s = len(samples.index)
     n_pieces = min(max(options.n_pieces, (n_parts or 0) + 4), s)
@@ -358,7 +359,7 @@ def _pieces_and_merges(samples: _Samples, grid: OccupancyGrid, options: Convexit
     if occupancy == _PLATE:
         rule = replace(rule, crease_free=0.0, crease_free_ratio=None, wrinkle_visibility=None)
     if occupancy.startswith(_CARVED):
-        rule = replace(rule, size_power=0.0)
+        rule = replace(rule, size_power=0.0, crease_free_visibility=None)
     visible = samples.visibility.astype(np.float64)  # once for every run's tables
     runs, parts = [], []
     for seed in rng.integers(2**31 - 1, size=options.n_runs):

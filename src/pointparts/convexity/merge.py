@@ -191,6 +191,10 @@ class MergeRule:
         between the two runs inside, so the crease is one more wrinkle of a crumpled convex
         surface (a chin, the folds of a neck), not a boundary people cut. A sharp step between
         two smooth surfaces (a shaft's shoulder) still counts. None: κ always applies.
+    crease_free_visibility : float or None, default=0.05
+        Smallest fraction of visible pairs (``measure``) a crease-free merge needs: the two
+        sides of a wall see each other over its rim, two pieces that only touch along a thin
+        hinge hardly at all. None: no such floor.
     crease_weight : float, default=0.5
         Weight of the crease in the merge order.
     measure : {"union", "cross"}, default="cross"
@@ -227,6 +231,7 @@ class MergeRule:
     kappa: float = 0.2
     crease_free: float = 0.02
     wrinkle_visibility: float | None = 0.98
+    crease_free_visibility: float | None = 0.05
     crease_weight: float = 0.5
     measure: str = "cross"
     thickness_ratio: float | None = None
@@ -243,8 +248,9 @@ class MergeRule:
         check_float(self.size_power, name="size_power", low=0.0)
         check_option(self.measure, ("union", "cross"), name="measure")
         check_option(self.split_order, ("score", "size"), name="split_order")
-        if self.wrinkle_visibility is not None:
-            check_float(self.wrinkle_visibility, name="wrinkle_visibility", low=0.0, high=1.0)
+        for name in ("wrinkle_visibility", "crease_free_visibility"):
+            if getattr(self, name) is not None:
+                check_float(getattr(self, name), name=name, low=0.0, high=1.0)
         for name in ("thickness_ratio", "crease_free_thickness_ratio", "crease_free_ratio"):
             if getattr(self, name) is not None:
                 check_float(getattr(self, name), name=name, low=1.0)
@@ -311,6 +317,8 @@ class _MergeState:
         uncreased = crease < rule.crease_free
         if rule.crease_free_ratio is not None:
             uncreased |= crease < rule.crease_free_ratio * np.minimum(inner, rule.crease_free)
+        if rule.crease_free_visibility is not None:
+            uncreased &= union >= rule.crease_free_visibility
         if rule.thickness_ratio is not None:
             mean_log = self.log_radius[ids] / size
             ratio = np.abs(mean_log[:, None] - mean_log[None, :])
