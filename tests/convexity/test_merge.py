@@ -17,6 +17,7 @@ from pointparts.convexity.merge import (
     _plus_plus_start,
     _smallest_splits_first,
     piece_leaves,
+    reassign_by_sight,
     tree_from_merges,
 )
 from pointparts.errors import InvalidInputError, NotClosedError, PointpartsWarning
@@ -576,3 +577,50 @@ def test_max_depth_flattens_the_tree_and_membership_is_first_split():
     reps = flat.tree.representative[flat.tree.children(0)]
     np.testing.assert_allclose(flat.membership[reps].max(axis=1), 1.0, atol=1e-6)
     assert np.array_equal(flat.membership[reps].argmax(axis=1), np.arange(5))
+
+
+def test_a_boundary_sample_joins_the_part_it_sees_most_of():
+    """Two convex blocks of 4 on a chain; pieces put the first sample of the second block in the first
+    part. It sees 1 of the first part's 5 samples (itself) and all 3 of the second's: it moves; the
+    second block's other samples see 1 of 5 of the first part, 3 of 3 of their own, and stay."""
+    vis = np.kron(np.eye(2, dtype=bool), np.ones((4, 4), bool))
+    labels = np.array([0, 0, 0, 0, 0, 1, 1, 1])
+    assert reassign_by_sight(vis, _chain(8), labels).tolist() == [0, 0, 0, 0, 1, 1, 1, 1]
+    # Shares 1/5 against 3/3: a margin of 5 is not reached (3/3 = 1.0 is not above 5 x 0.2).
+    assert reassign_by_sight(vis, _chain(8), labels, margin=5.0).tolist() == labels.tolist()
+    with pytest.raises(InvalidInputError, match="margin"):
+        reassign_by_sight(vis, _chain(8), labels, margin=0.9)
+
+
+def test_only_samples_beside_another_part_move_and_no_part_is_emptied():
+    """Sample 0 sees all of part 1 and none of its own part but itself, yet no edge joins it to part 1:
+    it stays. Part 1's two samples (3, 4) do not see each other, see all of part 0 and both touch it
+    (shares 3/3 against 1/2): both would move and part 1 would be gone, so both stay."""
+    vis = np.eye(6, dtype=bool)
+    vis[0, 3:] = vis[3:, 0] = True
+    labels = np.array([0, 0, 0, 1, 1, 1])
+    assert reassign_by_sight(vis, _chain(6), labels).tolist() == labels.tolist()
+    vis = np.ones((5, 5), bool)
+    vis[3, 4] = vis[4, 3] = False
+    graph = _chain(5).tolil()
+    graph[2, 4] = graph[4, 2] = 1.0
+    labels = np.array([0, 0, 0, 1, 1])
+    assert reassign_by_sight(vis, csr_array(graph), labels).tolist() == labels.tolist()
+    vis[:, 4] = vis[4, :] = False  # now sample 4 sees only itself (1/2 of its part): 3 alone moves
+    vis[4, 4] = True
+    assert reassign_by_sight(vis, csr_array(graph), labels).tolist() == [0, 0, 0, 0, 1]
+
+
+def test_reassigned_samples_bring_a_tables_parts_closer_to_its_true_parts():
+    """The synthetic table at 4000 points: the samples the reassignment moves (their patches, 0.2 % of
+    the points) take the Rand Index error to the true parts from 0.0228 to 0.0195; without it
+    (``reassign_margin=None``) the parts are those of the pieces."""
+    shape = datasets.table(4000, random_state=0)
+    plain = decompose(shape.points, shape.normals, method=ConvexityOptions(**FAST, reassign_margin=None),
+                      boundary="argmax")
+    moved = decompose(shape.points, shape.normals, method=ConvexityOptions(**FAST), boundary="argmax")
+    assert plain.n_parts == moved.n_parts == 5
+    assert 0 < (plain.labels != moved.labels).mean() < 0.01
+    assert rand_index_error(moved.labels, shape.labels) < rand_index_error(plain.labels, shape.labels) - 0.002
+    with pytest.raises(InvalidInputError, match="reassign_margin"):
+        ConvexityOptions(reassign_margin=0.5)

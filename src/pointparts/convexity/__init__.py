@@ -16,9 +16,11 @@ clouds). The method:
    pairs ≥ τ), no concave crease separates them (mean angular distance along their boundary
    ≤ κ) and they are about as thick (inner radius within a factor of 2)
    (:func:`merge_pieces`, :class:`MergeRule`); the merge order, read backwards, is the tree;
-5. every point takes the label of its geodesically nearest sample, and the boundaries between
-   final parts are placed by a minimum cut in a band around them
-   (:func:`pointparts.graph.refine_boundaries`), cheap along concave edges.
+5. the samples beside another part join the part they see the largest share of
+   (:func:`pointparts.convexity.merge.reassign_by_sight`); every point takes the label of its
+   geodesically nearest sample, and the boundaries between final parts are placed by a minimum
+   cut in a band around them (:func:`pointparts.graph.refine_boundaries`), cheap along concave
+   edges.
 
 A cloud of more than ``max_points`` points is decomposed on a random subset of that many, and
 every other point takes the label of its nearest subset point. Convexity is undefined for a

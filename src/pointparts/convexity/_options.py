@@ -77,6 +77,11 @@ class ConvexityOptions(MethodOptions):
                               "with more parts than the merge criterion gives, undo first the merges "
                               "made last, or those joining the smallest pair of clusters; with fewer, "
                               "merge first by score, or by doubt weighed by the clusters' sizes")
+    reassign_margin: float | None = option(
+        1.1, Interval(float, 1.0, allow_none=True),
+        "a sample beside another part joins the part of whose samples it sees the largest share, when "
+        "that share is more than this multiple of its own part's; none: the samples keep their pieces' "
+        "parts")
     max_points: int = option(50_000, Interval(int, MIN_POINTS),
                              "a larger cloud is decomposed on a random subset of this many points")
 

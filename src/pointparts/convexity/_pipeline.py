@@ -49,6 +49,7 @@ from .merge import (
     members,
     merge_pieces,
     piece_leaves,
+    reassign_by_sight,
     spectral_embedding,
     tree_from_merges,
 )
@@ -200,7 +201,8 @@ def run(points: np.ndarray, normals: np.ndarray | None, options: ConvexityOption
         pieces, merge, k = _pieces_and_merges(samples, grid, options, n_parts, rng, occupancy)
         tree_nodes = _part_tree(merge, int(pieces.max()) + 1, k, max_depth)
     with stage("labels of every point"):
-        result = _label_points(points, normals, samples, pieces, merge, tree_nodes, boundary, near)
+        result = _label_points(points, normals, samples, pieces, merge, tree_nodes, boundary, near,
+                               options.reassign_margin)
     params = {**asdict(options), "n_parts": n_parts, "boundary": boundary, "n_auto": int(merge.n_auto),
               "grid_ambiguity": float(grid.ambiguity), "occupancy": occupancy,
               "isolated_points": int(stray.sum())}
@@ -409,15 +411,19 @@ def _part_tree(merge: MergeTree, p: int, k: int,
 
 def _label_points(points: np.ndarray, normals: np.ndarray, samples: _Samples, pieces: np.ndarray,
                   merge: MergeTree, tree_nodes: tuple[np.ndarray, np.ndarray, np.ndarray], boundary: str,
-                  near: _Neighbours) -> Decomposition:
+                  near: _Neighbours, reassign: float | None) -> Decomposition:
     """Every point takes its geodesically nearest sample's part, then boundaries are cut.
 
-    ``near``: the points' neighbours (their graph's and their boundary band's).
+    ``near``: the points' neighbours (their graph's and their boundary band's). ``reassign``:
+    the margin of :func:`reassign_by_sight`, applied to the samples' parts first (None: not).
     """
     parent, depth, cluster = tree_nodes
     p = int(pieces.max()) + 1
     leaves = np.flatnonzero(~np.isin(np.arange(len(parent)), parent))
     sample_node = piece_leaves(merge.merges, p, parent, cluster)[pieces]
+    if reassign is not None and len(leaves) > 1:
+        position = np.searchsorted(leaves, sample_node)  # leaves are sorted
+        sample_node = leaves[reassign_by_sight(samples.visibility, samples.graph, position, margin=reassign)]
 
     n, s = len(points), len(samples.index)
     nd, ni = near.distances, near.indices

@@ -4,7 +4,8 @@ The samples are over-segmented by spectral clustering of the affinity
 ``visible(i, j) · exp(-d(i, j) / σ)`` (d the paper's geodesic-plus-angular distance), so that
 pieces are both convex and bounded by concave creases; adjacent pieces are then merged best
 first while :class:`MergeRule` allows it, and on to a single part. The merge order, read
-backwards, is the part tree.
+backwards, is the part tree. Last, the samples at the parts' boundaries may move to the part they
+see most of (:func:`reassign_by_sight`).
 """
 
 from __future__ import annotations
@@ -29,7 +30,7 @@ from ..errors import InvalidInputError
 from ..result import relabel_sequential
 
 __all__ = ["MergeRule", "MergeTree", "kmeans_pieces", "merge_pieces", "over_segment", "piece_leaves",
-           "spectral_embedding"]
+           "reassign_by_sight", "spectral_embedding"]
 
 log = logging.getLogger(__name__)
 
@@ -509,3 +510,48 @@ def piece_leaves(merges: np.ndarray, n_pieces: int, parent: np.ndarray, cluster:
     for leaf in np.flatnonzero(~np.isin(np.arange(len(parent)), parent)):
         leaf_of[members(int(cluster[leaf]), merges, n_pieces)] = leaf
     return leaf_of
+
+
+def reassign_by_sight(visibility: np.ndarray, graph: csr_array, labels: np.ndarray, *,
+                      margin: float = 1.1) -> np.ndarray:
+    """(s,) int64: the parts after one pass that moves boundary samples to the part they see most of.
+
+    A sample whose graph neighbours include a sample of another part moves to the part, of its
+    own and those neighbouring ones, of whose samples it sees the largest share, when that share
+    is more than ``margin`` times the share of its own part it sees. The shares are taken before
+    any sample moves; a part that would lose every sample keeps them. The pieces of the
+    over-segmentation end where k-means puts them, and a piece that straddles the foot of a finger
+    joins one side whole; its samples on the palm's side see more of the palm than of the finger.
+
+    Parameters
+    ----------
+    visibility : (s, s) bool
+        Whether samples i and j see each other.
+    graph : (s, s) csr_array
+        Undirected neighbourhood graph of the samples.
+    labels : (s,) int
+        Part of every sample, 0..k-1.
+    margin : float, default=1.1
+        At least 1.
+
+    Examples
+    --------
+    >>> vis = np.kron(np.eye(2, dtype=bool), np.ones((3, 3), bool))  # two convex halves
+    >>> chain = csr_array((np.ones(5), (np.arange(5), np.arange(1, 6))), shape=(6, 6))
+    >>> reassign_by_sight(vis, chain + chain.T, np.array([0, 0, 0, 0, 1, 1])).tolist()
+    [0, 0, 0, 1, 1, 1]
+    """
+    margin = check_float(margin, name="margin", low=1.0)
+    labels = np.asarray(labels, dtype=np.int64)
+    s, k = len(labels), int(labels.max()) + 1
+    rows = np.arange(s)
+    onehot = np.zeros((s, k), dtype=np.float32)  # counts below 2**24 are exact in float32
+    onehot[rows, labels] = 1.0
+    share = (np.asarray(visibility, dtype=np.float32) @ onehot) / np.maximum(onehot.sum(axis=0), 1.0)
+    beside = csr_array(graph) @ onehot > 0
+    beside[rows, labels] = True
+    share = np.where(beside, share, -np.inf)
+    best = np.argmax(share, axis=1)
+    moved = np.where(share[rows, best] > margin * share[rows, labels], best, labels)
+    emptied = np.bincount(moved, minlength=k) == 0
+    return np.where(emptied[labels], labels, moved)
