@@ -521,7 +521,8 @@ def reassign_by_sight(visibility: np.ndarray, graph: csr_array, labels: np.ndarr
     is more than ``margin`` times the share of its own part it sees. The shares are taken before
     any sample moves; a part that would lose every sample keeps them. The pieces of the
     over-segmentation end where k-means puts them, and a piece that straddles the foot of a finger
-    joins one side whole; its samples on the palm's side see more of the palm than of the finger.
+    joins one side whole, though its samples on the palm's side should see more of the palm than of
+    the finger.
 
     Parameters
     ----------
