@@ -135,3 +135,31 @@ def test_stray_points_are_left_out_and_take_their_nearest_points_label(rng):
     assert dirty.params["isolated_points"] == 40 and clean.params["isolated_points"] == 0
     assert np.array_equal(dirty.labels[:len(p)], clean.labels)
     assert np.array_equal(dirty.labels[len(p):], clean.labels[cKDTree(p).query(strays)[1]])
+
+
+def test_a_cup_seen_into_its_bowl_is_not_cut_into_tiles():
+    """A cup without a handle (a solid of revolution, rounded inside and out) scanned from above.
+
+    The pieces of its bowl meet without a crease, but their inner radii are the depths of the
+    shadows behind them, which change along one smooth surface. Across their wide boundaries the
+    thickness test is skipped (``wide_neck``) and the cup falls into a few parts; with the test
+    kept everywhere it is cut into tiles.
+    """
+    import trimesh
+
+    from pointparts import ConvexityOptions
+    from pointparts.evaluation.scan import scan_mesh
+
+    t = np.linspace(0.0, np.pi / 2, 8)
+    outer = np.column_stack([0.7 + 0.3 * np.sin(t), 0.3 - 0.3 * np.cos(t)])  # (0.7, 0) to (1, 0.3)
+    inner = np.column_stack([0.6 + 0.3 * np.cos(t), 0.4 - 0.3 * np.sin(t)])  # (0.9, 0.4) to (0.6, 0.1)
+    cup = trimesh.creation.revolve(np.vstack([[0, 0], outer, [1, 2], [0.9, 2], inner, [0, 0.1]]), sections=64)
+    viewpoint = np.array([0.5, 0.0, 8.0])
+    shot = scan_mesh(cup.vertices, cup.faces, 12000, viewpoint=viewpoint, random_state=0)
+    kept = decompose(shot.points, shot.normals, viewpoint=viewpoint, random_state=0)
+    tiles = decompose(shot.points, shot.normals, viewpoint=viewpoint, random_state=0,
+                      method=ConvexityOptions(wide_neck=None))
+    assert kept.params["occupancy"].startswith("carved from")
+    assert kept.n_parts <= 4 and tiles.n_parts >= 2 * kept.n_parts
+    whole = np.zeros(len(shot.points), dtype=int)
+    assert rand_index_error(kept.labels, whole) < rand_index_error(tiles.labels, whole) - 0.1

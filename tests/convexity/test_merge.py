@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import warnings
+from dataclasses import replace
 
 import numpy as np
 import pytest
@@ -122,13 +123,14 @@ def test_size_order_merges_a_small_piece_first_below_the_automatic_count():
 
 
 def test_a_carved_scan_orders_its_forced_merges_by_score(dumbbell, flat_plane, monkeypatch):
-    """The merges past the automatic count weigh the sizes on a closed cloud, not on a carved one."""
+    """The merges past the automatic count weigh the sizes on a closed cloud, not on a carved one,
+    and only a carved one with its normals given skips the thickness test across a wide boundary."""
     from pointparts.convexity import _pipeline
 
     powers = []
 
     def recording(*args, **kwargs):
-        powers.append(args[4].size_power)
+        powers.append((args[4].size_power, args[4].wide_neck))
         return merge_pieces(*args, **kwargs)
 
     monkeypatch.setattr(_pipeline, "merge_pieces", recording)
@@ -137,7 +139,10 @@ def test_a_carved_scan_orders_its_forced_merges_by_score(dumbbell, flat_plane, m
     dome[:, 2] = -0.4 * (dome[:, :2] ** 2).sum(axis=1)
     carved = convexity_decomposition(dome, flat_plane.normals, **FAST, n_runs=1)
     assert carved.params["occupancy"].startswith("carved from")
-    assert powers == [MergeRule().size_power, 0.0] and MergeRule().size_power > 0
+    unoriented = decompose(dome, method=ConvexityOptions(**FAST, n_runs=1))  # estimated normals: no wide neck
+    assert unoriented.params["occupancy"].startswith("carved from")
+    assert powers == [(MergeRule().size_power, None), (0.0, ConvexityOptions().wide_neck), (0.0, None)]
+    assert MergeRule().size_power > 0 and ConvexityOptions().wide_neck is not None
 
 
 def test_size_order_leaves_the_automatic_parts_alone(dumbbell):
@@ -248,6 +253,35 @@ def test_a_crease_free_merge_needs_its_two_sides_to_see_each_other():
     assert merge_pieces(two, rim, _chain(8), smooth, MergeRule(crease_free_visibility=0.2)).n_auto == 2
     with pytest.raises(InvalidInputError, match="crease_free_visibility"):
         MergeRule(crease_free_visibility=-0.1)
+
+
+def test_a_wide_boundary_skips_the_thickness_test():
+    """Two halves of nine samples, blind to each other, uncreased between them, radii 3 and 1.
+
+    Joined by one edge of the graph they stay apart by thickness, with ``wide_neck`` or without.
+    Joined by nine (the last three samples of one half to the first three of the other) they
+    merge once ``wide_neck`` is at most 9 / √9 = 3 edges per square root of a half's samples,
+    and not at 3.5; a creased wide boundary stays a boundary.
+    """
+    blind = np.kron(np.eye(2, dtype=bool), np.ones((9, 9), bool))
+    two = np.repeat([0, 1], 9)
+    radius = np.repeat([3.0, 1.0], 9)
+    narrow = _chain(18)
+    rows, cols = np.meshgrid([6, 7, 8], [9, 10, 11], indexing="ij")
+    band = csr_array((np.ones(9), (rows.ravel(), cols.ravel())), shape=(18, 18))
+    wide = csr_array(((narrow + band + band.T) > 0).astype(float))
+    smooth = csr_array((18, 18))
+    rule = MergeRule(crease_free=0.02, thickness_ratio=2.0, crease_free_thickness_ratio=1.5,
+                     crease_free_visibility=None)
+    assert merge_pieces(two, blind, wide, smooth, rule, radius=radius).n_auto == 2
+    neck = replace(rule, wide_neck=3.0)
+    assert merge_pieces(two, blind, narrow, smooth, neck, radius=radius).n_auto == 2
+    assert merge_pieces(two, blind, wide, smooth, neck, radius=radius).n_auto == 1
+    assert merge_pieces(two, blind, wide, smooth, replace(rule, wide_neck=3.5), radius=radius).n_auto == 2
+    creased = csr_array(0.5 * (band + band.T).toarray())
+    assert merge_pieces(two, blind, wide, creased, neck, radius=radius).n_auto == 2
+    with pytest.raises(InvalidInputError, match="wide_neck"):
+        MergeRule(wide_neck=-1.0)
 
 
 def test_merge_stops_at_weak_convexity():

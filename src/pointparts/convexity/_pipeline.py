@@ -190,6 +190,7 @@ def run(points: np.ndarray, normals: np.ndarray | None, options: ConvexityOption
     if keep is not None:
         points, normals = points[keep], None if normals is None else normals[keep]
         viewpoint = None if viewpoint is None else viewpoint[keep]
+    given_normals = normals is not None
     if normals is None:  # none given: estimated where they are read (the subset), the others carried
         with stage("estimating normals"):
             normals = _estimate_normals(all_points, at=keep)
@@ -198,7 +199,7 @@ def run(points: np.ndarray, normals: np.ndarray | None, options: ConvexityOption
     with stage("lines of sight"):
         samples = _Samples.build(points, normals, grid, options)
     with stage("pieces and merges"):
-        pieces, merge, k = _pieces_and_merges(samples, grid, options, n_parts, rng, occupancy)
+        pieces, merge, k = _pieces_and_merges(samples, grid, options, n_parts, rng, occupancy, given_normals)
         tree_nodes = _part_tree(merge, int(pieces.max()) + 1, k, max_depth)
     with stage("labels of every point"):
         result = _label_points(points, normals, samples, pieces, merge, tree_nodes, boundary, near,
@@ -339,7 +340,8 @@ class _Samples:
 
 
 def _pieces_and_merges(samples: _Samples, grid: OccupancyGrid, options: ConvexityOptions, n_parts: int | None,
-                       rng: np.random.Generator, occupancy: str) -> tuple[np.ndarray, MergeTree, int]:
+                       rng: np.random.Generator, occupancy: str,
+                       given_normals: bool) -> tuple[np.ndarray, MergeTree, int]:
     """Over-segment the samples and merge the pieces; return pieces, merge tree and the part count.
 
     The over-segmentation's k-means is run ``n_runs`` times on one spectral embedding and every
@@ -350,7 +352,9 @@ def _pieces_and_merges(samples: _Samples, grid: OccupancyGrid, options: Convexit
     reads ``crease_free`` as the crease of a crumpled surface. On a carved scan the merges
     past the automatic count go by score alone (``MergeRule.size_power`` 0: shadows, not parts,
     keep the large pieces of one surface apart there), and for the same reason a crease-free
-    merge needs no visible pairs (``crease_free_visibility``).
+    merge needs no visible pairs (``crease_free_visibility``); with ``given_normals`` a merge
+    along a wide boundary skips the thickness test there (``wide_neck``: the radii are the
+    depths of shadows; estimated normals smooth the creases that keep such a boundary apart).
     """
     s = len(samples.index)
     n_pieces = min(max(options.n_pieces, (n_parts or 0) + 4), s)
@@ -361,7 +365,8 @@ def _pieces_and_merges(samples: _Samples, grid: OccupancyGrid, options: Convexit
     if occupancy == _PLATE:
         rule = replace(rule, crease_free=0.0, crease_free_ratio=None, wrinkle_visibility=None)
     if occupancy.startswith(_CARVED):
-        rule = replace(rule, size_power=0.0, crease_free_visibility=None)
+        rule = replace(rule, size_power=0.0, crease_free_visibility=None,
+                       wide_neck=options.wide_neck if given_normals else None)
     visible = samples.visibility.astype(np.float64)  # once for every run's tables
     runs, parts = [], []
     for seed in rng.integers(2**31 - 1, size=options.n_runs):

@@ -221,6 +221,12 @@ class MergeRule:
         creases its own pieces as much as their boundary; depth noise, which creases every edge,
         cannot raise the threshold past ``crease_free_ratio · crease_free``); None:
         ``crease_free`` alone.
+    wide_neck : float or None, default=None
+        A merge whose boundary crosses at least this many edges of the samples' graph per square
+        root of the smaller cluster's samples skips the thickness test, as a solid union does: a
+        thin part meets what it grows from along a narrow neck, two pieces of one surface along a
+        wide one. Meant for radii that cannot be trusted (on a grid carved from a viewpoint they are the
+        depths of shadows); None: the thickness test always applies.
     size_power : float, default=0.25
         The power of the sizes in that order past :attr:`MergeTree.n_auto` (0 to 1
         cross-validated with the people's counts: docs/CONVEXITY.md, "Sixteenth session"); 0:
@@ -240,6 +246,7 @@ class MergeRule:
     split_order: str = "size"
     crease_free_ratio: float | None = 3.0
     size_power: float = 0.25
+    wide_neck: float | None = None
 
     def __post_init__(self) -> None:
         check_float(self.tau, name="tau", low=0.0, high=1.0)
@@ -249,6 +256,8 @@ class MergeRule:
         check_float(self.size_power, name="size_power", low=0.0)
         check_option(self.measure, ("union", "cross"), name="measure")
         check_option(self.split_order, ("score", "size"), name="split_order")
+        if self.wide_neck is not None:
+            check_float(self.wide_neck, name="wide_neck", low=0.0)
         for name in ("wrinkle_visibility", "crease_free_visibility"):
             if getattr(self, name) is not None:
                 check_float(getattr(self, name), name=name, low=0.0, high=1.0)
@@ -324,9 +333,11 @@ class _MergeState:
             mean_log = self.log_radius[ids] / size
             ratio = np.abs(mean_log[:, None] - mean_log[None, :])
             free_ratio = rule.crease_free_thickness_ratio or rule.thickness_ratio
-            solid = every_pair >= SOLID
-            convex &= solid | (ratio <= np.log(rule.thickness_ratio))
-            uncreased &= solid | (ratio <= np.log(free_ratio))
+            untested = every_pair >= SOLID
+            if rule.wide_neck is not None:  # n_edges counts every edge from both ends
+                untested |= n_edges >= 2.0 * rule.wide_neck * np.sqrt(np.minimum.outer(size, size))
+            convex &= untested | (ratio <= np.log(rule.thickness_ratio))
+            uncreased &= untested | (ratio <= np.log(free_ratio))
         allowed = adjacent & (convex | uncreased)
         np.fill_diagonal(allowed, False)
         return ids, score, crease, adjacent, allowed
