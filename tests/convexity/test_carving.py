@@ -154,12 +154,12 @@ def test_a_cup_seen_into_its_bowl_is_not_cut_into_tiles():
     outer = np.column_stack([0.7 + 0.3 * np.sin(t), 0.3 - 0.3 * np.cos(t)])  # (0.7, 0) to (1, 0.3)
     inner = np.column_stack([0.6 + 0.3 * np.cos(t), 0.4 - 0.3 * np.sin(t)])  # (0.9, 0.4) to (0.6, 0.1)
     cup = trimesh.creation.revolve(np.vstack([[0, 0], outer, [1, 2], [0.9, 2], inner, [0, 0.1]]), sections=64)
-    viewpoint = np.array([0.5, 0.0, 8.0])
+    viewpoint = np.array([0.0, -2.0, 7.5])
     shot = scan_mesh(cup.vertices, cup.faces, 12000, viewpoint=viewpoint, random_state=0)
     kept = decompose(shot.points, shot.normals, viewpoint=viewpoint, random_state=0)
     tiles = decompose(shot.points, shot.normals, viewpoint=viewpoint, random_state=0,
                       method=ConvexityOptions(wide_neck=None))
     assert kept.params["occupancy"].startswith("carved from")
-    assert kept.n_parts <= 4 and tiles.n_parts >= 2 * kept.n_parts
+    assert kept.n_parts <= 6 and tiles.n_parts >= 2 * kept.n_parts
     whole = np.zeros(len(shot.points), dtype=int)
     assert rand_index_error(kept.labels, whole) < rand_index_error(tiles.labels, whole) - 0.1

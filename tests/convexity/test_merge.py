@@ -261,7 +261,8 @@ def test_a_wide_boundary_skips_the_thickness_test():
     Joined by one edge of the graph they stay apart by thickness, with ``wide_neck`` or without.
     Joined by nine (the last three samples of one half to the first three of the other) they
     merge once ``wide_neck`` is at most 9 / √9 = 3 edges per square root of a half's samples,
-    and not at 3.5; a creased wide boundary stays a boundary.
+    and not at 3.5. A creased wide boundary stays a boundary, and so does one creased 0.03 on a
+    surface creased as much (crease free by ``crease_free_ratio``, as depth noise makes it).
     """
     blind = np.kron(np.eye(2, dtype=bool), np.ones((9, 9), bool))
     two = np.repeat([0, 1], 9)
@@ -280,6 +281,10 @@ def test_a_wide_boundary_skips_the_thickness_test():
     assert merge_pieces(two, blind, wide, smooth, replace(rule, wide_neck=3.5), radius=radius).n_auto == 2
     creased = csr_array(0.5 * (band + band.T).toarray())
     assert merge_pieces(two, blind, wide, creased, neck, radius=radius).n_auto == 2
+    noisy = csr_array(0.03 * wide.toarray())
+    unthick = replace(neck, thickness_ratio=None)
+    assert merge_pieces(two, blind, wide, noisy, unthick).n_auto == 1  # crease free by the ratio
+    assert merge_pieces(two, blind, wide, noisy, neck, radius=radius).n_auto == 2
     with pytest.raises(InvalidInputError, match="wide_neck"):
         MergeRule(wide_neck=-1.0)
 

@@ -64,10 +64,10 @@ class ConvexityOptions(MethodOptions):
     wide_neck: float | None = option(
         4.0, Interval(float, 0.0, allow_none=True),
         "on a scan carved from its viewpoints, whose inner radii are the depths of shadows, a merge "
-        "whose boundary crosses at least this many edges of the samples' graph per square root of the "
-        "smaller part's samples skips the thickness test (a thin part meets its parent along a narrow "
-        "neck); only with normals given (estimated ones smooth the creases) and not on closed clouds; "
-        "none: never")
+        "across a boundary creased less than crease_free that crosses at least this many edges of the "
+        "samples' graph per square root of the smaller part's samples skips the thickness test (a thin "
+        "part meets its parent along a narrow neck); only with normals given (estimated ones smooth "
+        "the creases) and not on closed clouds; none: never")
     crease_free_ratio: float | None = option(
         3.0, Interval(float, 1.0, allow_none=True),
         "boundaries creased less than this multiple of the crease inside the two parts (at most "
