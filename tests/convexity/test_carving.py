@@ -4,9 +4,10 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
+import trimesh
 from scipy.spatial import cKDTree
 
-from pointparts import datasets, decompose
+from pointparts import ConvexityOptions, datasets, decompose
 from pointparts.convexity.carving import (
     assign_viewpoints,
     carved_grid,
@@ -17,6 +18,7 @@ from pointparts.convexity.carving import (
 from pointparts.convexity.visibility import visibility_matrix
 from pointparts.errors import InvalidInputError
 from pointparts.evaluation import rand_index_error
+from pointparts.evaluation.scan import scan_mesh
 
 
 def one_side(shape: datasets.SyntheticShape, direction, *, distance: float = 2.5):
@@ -145,11 +147,6 @@ def test_a_cup_seen_into_its_bowl_is_not_cut_into_tiles():
     thickness test is skipped (``wide_neck``) and the cup falls into a few parts; with the test
     kept everywhere it is cut into tiles.
     """
-    import trimesh
-
-    from pointparts import ConvexityOptions
-    from pointparts.evaluation.scan import scan_mesh
-
     t = np.linspace(0.0, np.pi / 2, 8)
     outer = np.column_stack([0.7 + 0.3 * np.sin(t), 0.3 - 0.3 * np.cos(t)])  # (0.7, 0) to (1, 0.3)
     inner = np.column_stack([0.6 + 0.3 * np.cos(t), 0.4 - 0.3 * np.sin(t)])  # (0.9, 0.4) to (0.6, 0.1)
