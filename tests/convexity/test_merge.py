@@ -262,7 +262,10 @@ def test_a_wide_boundary_skips_the_thickness_test():
     Joined by nine (the last three samples of one half to the first three of the other) they
     merge once ``wide_neck`` is at most 9 / √9 = 3 edges per square root of a half's samples,
     and not at 3.5. A creased wide boundary stays a boundary, and so does one creased 0.03 on a
-    surface creased as much (crease free by ``crease_free_ratio``, as depth noise makes it).
+    surface creased as much (crease free by ``crease_free_ratio``, as depth noise makes it). The
+    width is counted against both sides: four samples hung on sixteen by four edges (a finger on
+    a palm) cross 4 / √8 = 1.41 edges per square root of the sides' geometric mean of samples,
+    so they merge at 1.4 and stay apart at 1.5, though that is 2 edges per √4 of the smaller side.
     """
     blind = np.kron(np.eye(2, dtype=bool), np.ones((9, 9), bool))
     two = np.repeat([0, 1], 9)
@@ -285,6 +288,16 @@ def test_a_wide_boundary_skips_the_thickness_test():
     unthick = replace(neck, thickness_ratio=None)
     assert merge_pieces(two, blind, wide, noisy, unthick).n_auto == 1  # crease free by the ratio
     assert merge_pieces(two, blind, wide, noisy, neck, radius=radius).n_auto == 2
+    finger = np.repeat([0, 1], [16, 4])
+    blind_across = finger[:, None] == finger[None, :]
+    rows, cols = np.meshgrid([14, 15], [16, 17], indexing="ij")
+    foot = csr_array((np.ones(4), (rows.ravel(), cols.ravel())), shape=(20, 20))
+    hung = csr_array(((_chain(20) + foot + foot.T) > 0).astype(float))
+    thick_palm = np.repeat([3.0, 1.0], [16, 4])
+    for wide_neck, n_auto in ((1.5, 2), (1.4, 1)):
+        tree = merge_pieces(finger, blind_across, hung, csr_array((20, 20)),
+                            replace(rule, wide_neck=wide_neck), radius=thick_palm)
+        assert tree.n_auto == n_auto
     with pytest.raises(InvalidInputError, match="wide_neck"):
         MergeRule(wide_neck=-1.0)
 

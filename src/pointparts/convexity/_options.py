@@ -62,12 +62,12 @@ class ConvexityOptions(MethodOptions):
         "the same for the crease-free merges (two sides of one wall are equally thick); "
         "none: thickness_ratio")
     wide_neck: float | None = option(
-        4.0, Interval(float, 0.0, allow_none=True),
+        3.5, Interval(float, 0.0, allow_none=True),
         "on a scan carved from its viewpoints, whose inner radii are the depths of shadows, a merge "
         "across a boundary creased less than crease_free that crosses at least this many edges of the "
-        "samples' graph per square root of the smaller part's samples skips the thickness test (a thin "
-        "part meets its parent along a narrow neck); only with normals given (estimated ones smooth "
-        "the creases) and not on closed clouds; none: never")
+        "samples' graph per square root of the two parts' geometric mean of samples skips the thickness "
+        "test (a thin part meets its parent along a narrow neck); only with normals given (estimated "
+        "ones smooth the creases) and not on closed clouds; none: never")
     crease_free_ratio: float | None = option(
         3.0, Interval(float, 1.0, allow_none=True),
         "boundaries creased less than this multiple of the crease inside the two parts (at most "

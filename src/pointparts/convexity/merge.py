@@ -223,12 +223,13 @@ class MergeRule:
         ``crease_free`` alone.
     wide_neck : float or None, default=None
         A merge whose boundary's mean crease is below ``crease_free`` and which crosses at least
-        this many edges of the samples' graph per square root of the smaller cluster's samples
-        skips the thickness test, as a solid union does: a thin part meets what it grows from
-        along a narrow neck, two pieces of one smooth surface along a wide one. Meant for radii
-        that cannot be trusted (on a grid carved from a viewpoint they are the depths of
-        shadows). Boundaries crease free only by ``crease_free_ratio`` (a noisy or faceted
-        surface) keep the test. None: the thickness test always applies.
+        this many edges of the samples' graph per square root of the two clusters' geometric
+        mean of samples skips the thickness test, as a solid union does: a thin part meets what
+        it grows from along a boundary short for the two of them, two pieces of one smooth
+        surface along one as long as they are wide. Meant for radii that cannot be trusted (on
+        a grid carved from a viewpoint they are the depths of shadows). Boundaries crease free
+        only by ``crease_free_ratio`` (a noisy or faceted surface) keep the test. None: the
+        thickness test always applies.
     size_power : float, default=0.25
         The power of the sizes in that order past :attr:`MergeTree.n_auto` (0 to 1
         cross-validated with the people's counts: docs/CONVEXITY.md, "Sixteenth session"); 0:
@@ -338,7 +339,7 @@ class _MergeState:
             untested = every_pair >= SOLID
             smooth_untested = untested
             if rule.wide_neck is not None:  # n_edges counts every edge from both ends
-                wide = n_edges >= 2.0 * rule.wide_neck * np.sqrt(np.minimum.outer(size, size))
+                wide = n_edges >= 2.0 * rule.wide_neck * np.sqrt(np.sqrt(np.outer(size, size)))
                 smooth_untested = untested | (wide & (crease < rule.crease_free))
             convex &= untested | (ratio <= np.log(rule.thickness_ratio))
             uncreased &= smooth_untested | (ratio <= np.log(free_ratio))
