@@ -2,8 +2,6 @@
 
 from __future__ import annotations
 
-import warnings
-
 import numpy as np
 import pytest
 
@@ -141,14 +139,12 @@ def test_binary_mode_splits_in_two(small):
 
 
 @pytest.mark.slow
-def test_max_depth_bounds_levels(small, method):
+def test_max_depth_bounds_levels(small, method, recwarn):
     """At most one level; when its one split holds fewer parts than asked (the fuzzy k-way cut), a
     warning says so."""
-    with warnings.catch_warnings(record=True) as caught:
-        warnings.simplefilter("always")
-        result = decompose(small.points, small.normals, n_parts=6, max_depth=1, method=method)
+    result = decompose(small.points, small.normals, n_parts=6, max_depth=1, method=method)
     assert result.max_depth <= 1
-    short = [w for w in caught
+    short = [w for w in recwarn
              if issubclass(w.category, PointpartsWarning) and "found only" in str(w.message)]
     assert bool(short) == (result.n_parts < 6)
 
