@@ -8,6 +8,7 @@ import trimesh
 from scipy.spatial import cKDTree
 
 from pointparts import ConvexityOptions, datasets, decompose
+from pointparts.convexity import carving
 from pointparts.convexity.carving import (
     assign_viewpoints,
     carved_grid,
@@ -68,6 +69,24 @@ def test_carving_frees_the_space_outside_the_silhouette():
     grid = carved_grid(points, points.mean(0) + np.array([0.0, 0, 8]), resolution=48)
     lo, hi = points.min(0), points.max(0)
     assert not grid.contains(np.array([[lo[0] - 0.2, lo[1] - 0.2, hi[2]]]))[0]  # off to the side: free
+
+
+def test_carving_in_chunks_and_from_several_views_is_the_union_of_the_views(monkeypatch):
+    """The cells are projected a chunk at a time, and a second view tests only what the first did
+    not free: the same grid as one pass over every cell, and the union of the views' free space."""
+    points = datasets.dumbbell(6000, random_state=0).points
+    above, beside = points.mean(0) + np.array([0.0, 0, 8]), points.mean(0) + np.array([8.0, 0, 0])
+    both = np.where((np.arange(6000) % 2 == 0)[:, None], above, beside)
+    whole = {name: carved_grid(points, vp, resolution=40) for name, vp in
+             [("above", above), ("beside", beside), ("both", both)]}
+    monkeypatch.setattr(carving, "_CELLS_AT_ONCE", 997)
+    for name, vp in [("above", above), ("both", both)]:
+        chunked = carved_grid(points, vp, resolution=40)
+        assert np.array_equal(chunked.occupied, whole[name].occupied)
+    shell = whole["both"].shell
+    free_either = (~whole["above"].occupied | ~whole["beside"].occupied) & ~shell
+    assert np.array_equal(~whole["both"].occupied, free_either)
+    assert free_either.sum() > (~whole["above"].occupied).sum()  # the second view frees more
 
 
 def test_viewpoint_estimated_on_the_camera_side(scanned_quadruped):

@@ -508,6 +508,25 @@ def test_every_left_out_point_finds_its_nearest_kept_point_near_or_far():
     assert np.array_equal(found, brute) and np.array_equal(found[keep], np.arange(1000))
 
 
+def test_neighbours_without_dropped_points_are_those_of_the_rest():
+    """Dropping strays keeps the rows their nearest points do not reach and queries the others
+    again: the same distances and neighbours as a new query of the points left."""
+    rng = np.random.default_rng(5)
+    points = rng.uniform(size=(2000, 3))
+    points[[3, 700, 1500]] = [[4.0, 0.5, 0.5], [0.5, 0.52, 0.5], [0.1, 0.9, 0.3]]  # one far, two inside
+    drop = np.zeros(2000, dtype=bool)
+    drop[[3, 700, 1500]] = True
+    first = _Neighbours.of(points)
+    reached = np.isin(first.indices[~drop], np.flatnonzero(drop)).any(axis=1)
+    assert 0 < reached.sum() < 500  # some rows need a new query, most do not
+    fresh, kept = _Neighbours.of(points[~drop]), first.without(points, drop)
+    assert np.array_equal(kept.distances, fresh.distances) and np.array_equal(kept.indices, fresh.indices)
+    assert np.array_equal(kept.tree.data, points[~drop])
+    few = _Neighbours.of(points[:40]).without(points[:40], np.arange(40) < 30)  # fewer than 65 left
+    assert few.indices.shape == (10, 10)
+    assert np.array_equal(few.indices, _Neighbours.of(points[30:40]).indices)
+
+
 def test_normals_are_estimated_only_where_a_large_cloud_is_read(monkeypatch):
     """No normals given: PCA of the subset the method works on; the others carry their nearest's."""
     import pointparts.normals as normals_module

@@ -34,7 +34,7 @@ from ..result import Decomposition, PartTree, relabel_sequential, subtree_sizes
 from ..sampling import random_subset
 from ._options import ConvexityOptions
 from .carving import (
-    carved_grid,
+    _carved_grid,
     estimate_viewpoint,
     hidden_from,
     orient_towards,
@@ -185,7 +185,7 @@ def run(points: np.ndarray, normals: np.ndarray | None, options: ConvexityOption
         stray[:] = False
     if stray.any():  # stray returns would be farthest-point samples, and carve rays through the object
         keep = np.flatnonzero(~stray) if keep is None else keep[~stray]
-        near = _Neighbours.of(points[keep])
+        near = near.without(work, stray)
         log.debug("convexity: %d isolated points left out, labelled by their nearest point", int(stray.sum()))
     if keep is not None:
         points, normals = points[keep], None if normals is None else normals[keep]
@@ -218,7 +218,7 @@ def _occupancy(points: np.ndarray, normals: np.ndarray, viewpoint: np.ndarray | 
                options: ConvexityOptions, rng: np.random.Generator,
                distances: np.ndarray | None = None) -> tuple[OccupancyGrid, np.ndarray, str]:
     """The occupancy grid, the normals to use with it, and how it was made (``distances``: the
-    points' sorted distances to their nearest points, for the winding-number grid).
+    points' sorted distances to their nearest points, for the winding-number or carved grid).
 
     Points on a plane are a plate (:func:`.carving.plate_grid`), their normals turned to one side.
     A single view from a given viewpoint (almost no point hidden from it) is carved along its
@@ -253,7 +253,7 @@ def _occupancy(points: np.ndarray, normals: np.ndarray, viewpoint: np.ndarray | 
         log.debug("convexity: a single view (%.1f%% of the points hidden from %s at %s in the unit frame): "
                   "occupancy carved along its rays", 100 * hidden, "the estimated viewpoint"
                   if viewpoint is None else "its viewpoint", np.round(single[0], 2).tolist())
-        grid = carved_grid(points, single, resolution=options.resolution, random_state=rng)
+        grid = _carved_grid(points, single, resolution=options.resolution, rng=rng, distances=distances)
         return grid, orient_towards(points, normals, single), source
     if viewpoint is None:
         msg = (f"the cloud does not enclose a volume (grid ambiguity {grid.ambiguity:.2f}: not closed, or "
@@ -262,7 +262,7 @@ def _occupancy(points: np.ndarray, normals: np.ndarray, viewpoint: np.ndarray | 
         raise NotClosedError(msg)
     log.debug("convexity: the cloud encloses no volume; occupancy carved from its %d viewpoints",
               len(np.unique(viewpoint, axis=0)))
-    grid = carved_grid(points, viewpoint, resolution=options.resolution, random_state=rng)
+    grid = _carved_grid(points, viewpoint, resolution=options.resolution, rng=rng, distances=distances)
     return grid, orient_towards(points, normals, viewpoint), f"{_CARVED} the given viewpoints"
 
 
@@ -286,6 +286,24 @@ class _Neighbours:
         distances, indices = tree.query(points, k=min(_BAND_NEIGHBOURS, len(points) - 1) + 1,
                                         workers=query_threads())
         return cls(tree, distances, indices)
+
+    def without(self, points: np.ndarray, drop: np.ndarray) -> _Neighbours:
+        """The neighbours among themselves of the points (m, 3) not in ``drop`` (m,) bool, as :meth:`of`
+        gives them: a row whose nearest points hold none of those dropped is kept (renumbered),
+        the others are queried again (a few hundred rows instead of every one, about 0.1 s at 20K).
+        """
+        keep = np.flatnonzero(~drop)
+        if min(_BAND_NEIGHBOURS, len(keep) - 1) + 1 != self.indices.shape[1]:
+            return _Neighbours.of(points[keep])
+        renumber = np.full(len(points), -1, dtype=np.int64)
+        renumber[keep] = np.arange(len(keep))
+        tree = cKDTree(points[keep])
+        distances, indices = self.distances[keep], renumber[self.indices[keep]]
+        again = np.flatnonzero((indices < 0).any(axis=1))
+        if len(again):
+            distances[again], indices[again] = tree.query(points[keep[again]], k=indices.shape[1],
+                                                          workers=query_threads())
+        return _Neighbours(tree, distances, indices)
 
     def nearest(self, points: np.ndarray, keep: np.ndarray) -> np.ndarray:
         """(n,) position in ``keep`` of the nearest of the tree's points (``points[keep]``) to every point

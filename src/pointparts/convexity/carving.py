@@ -30,7 +30,7 @@ from scipy.spatial import cKDTree
 from .._validation import check_int, check_points
 from ..errors import InvalidInputError
 from ..sampling import random_subset
-from .inside import OccupancyGrid, point_areas
+from .inside import _AREA_NEIGHBOURS, OccupancyGrid, _areas_from_distances, _shell_grid
 
 __all__ = ["assign_viewpoints", "carved_grid", "estimate_viewpoint", "hidden_from", "orient_towards",
            "per_point_viewpoints", "plate_grid"]
@@ -46,6 +46,9 @@ _PIXEL = 2.0
 
 _DIRECTIONS = 64
 """Candidate view directions of :func:`estimate_viewpoint` (a Fibonacci half-sphere)."""
+
+_CELLS_AT_ONCE = 65536
+"""Grid cells projected into the depth images at a time."""
 
 _ESTIMATE_POINTS = 3000
 """Points of the subset :func:`estimate_viewpoint` tests directions on."""
@@ -248,61 +251,72 @@ def _distinct_views(viewpoints: np.ndarray, rng: np.random.Generator) -> np.ndar
     return centres
 
 
-def _free_in_view(points: np.ndarray, viewpoint: np.ndarray, centres: np.ndarray,
-                  spacing: float) -> np.ndarray:
-    """(m,) bool: cell centres (m, 3) a perspective camera at ``viewpoint`` sees through, given the points."""
-    forward = points.mean(axis=0) - viewpoint
-    forward /= max(np.linalg.norm(forward), 1e-300)
-    u, w = _frame(forward)
-    rel = points - viewpoint
-    z = rel @ forward
-    if (z <= 0).any():
-        msg = "a viewpoint must see every point in front of it: some points lie behind it"
-        raise InvalidInputError(msg)
-    pixel = _PIXEL * spacing / float(np.median(z))  # in tangent units
-    xy = np.column_stack([rel @ u, rel @ w]) / z[:, None] / pixel
-    lo = np.floor(xy.min(axis=0)).astype(np.int64) - 2
-    ij = np.floor(xy).astype(np.int64) - lo
-    shape = tuple(ij.max(axis=0) + 3)
-    depth = np.full(shape, np.inf)
-    np.minimum.at(depth, (ij[:, 0], ij[:, 1]), z)
-    seen = np.isfinite(depth)
-    # Close pinholes of the sampling: a pixel between seen ones takes its nearest seen depth.
-    closed = ndimage.binary_closing(seen, structure=np.ones((3, 3), bool), iterations=1) | seen
-    _, (ni, nj) = ndimage.distance_transform_edt(~seen, return_indices=True)
-    depth = np.where(closed, depth[ni, nj], np.inf)
+class _DepthImage:
+    """A view's depth image: the z-buffer of the cloud seen in perspective from its viewpoint."""
 
-    crel = centres - viewpoint
-    cz = crel @ forward
-    front = cz > 1e-12
-    free = ~front
-    cxy = np.column_stack([crel[front] @ u, crel[front] @ w]) / cz[front, None] / pixel
-    cij = np.floor(cxy).astype(np.int64) - lo
-    inside = ((cij >= 0) & (cij < np.array(shape))).all(axis=1)
-    d = np.full(len(cij), np.inf)
-    d[inside] = depth[cij[inside, 0], cij[inside, 1]]
-    free[front] = cz[front] < d  # outside the silhouette d is inf: free
+    def __init__(self, points: np.ndarray, viewpoint: np.ndarray, spacing: float) -> None:
+        forward = points.mean(axis=0) - viewpoint
+        forward /= max(np.linalg.norm(forward), 1e-300)
+        u, w = _frame(forward)
+        rel = points - viewpoint
+        z = rel @ forward
+        if (z <= 0).any():
+            msg = "a viewpoint must see every point in front of it: some points lie behind it"
+            raise InvalidInputError(msg)
+        self.viewpoint, self.forward, self.u, self.w = viewpoint, forward, u, w
+        self.pixel = _PIXEL * spacing / float(np.median(z))  # in tangent units
+        xy = np.column_stack([rel @ u, rel @ w]) / z[:, None] / self.pixel
+        self.lo = np.floor(xy.min(axis=0)).astype(np.int64) - 2
+        ij = np.floor(xy).astype(np.int64) - self.lo
+        depth = np.full(tuple(ij.max(axis=0) + 3), np.inf)
+        np.minimum.at(depth, (ij[:, 0], ij[:, 1]), z)
+        seen = np.isfinite(depth)
+        # Close pinholes of the sampling: a pixel between seen ones takes its nearest seen depth.
+        closed = ndimage.binary_closing(seen, structure=np.ones((3, 3), bool), iterations=1) | seen
+        _, (ni, nj) = ndimage.distance_transform_edt(~seen, return_indices=True)
+        self.depth = np.where(closed, depth[ni, nj], np.inf)
+        # Two pixels of margin hold no point, so the rim is unseen: a cell beyond it looks it up.
+        self.depth[[0, -1], :] = self.depth[:, [0, -1]] = np.inf
+
+    def sees_through(self, centres: np.ndarray) -> np.ndarray:
+        """(m,) bool: the cell centres (m, 3) the camera sees through: behind it, outside the
+        silhouette, or nearer than the depth of their pixel."""
+        crel = centres - self.viewpoint
+        cz = crel @ self.forward
+        front = cz > 1e-12
+        free = ~front
+        every = bool(front.all())  # the usual case: no copy
+        if not every:
+            crel, cz = crel[front], cz[front]
+        xy = np.column_stack([crel @ self.u, crel @ self.w]) / cz[:, None] / self.pixel
+        cij = np.floor(xy).astype(np.int64) - self.lo
+        np.clip(cij, 0, np.array(self.depth.shape) - 1, out=cij)  # outside the image: its rim, inf
+        free_front = cz < self.depth[cij[:, 0], cij[:, 1]]  # outside the silhouette the depth is inf
+        if every:
+            return free_front
+        free[front] = free_front
+        return free
+
+
+def _free_cells(images: list[_DepthImage], origin: np.ndarray, cell: float, shape: tuple[int, ...],
+                cells: np.ndarray) -> np.ndarray:
+    """(m,) bool: the grid cells (m,) (flat indices) some view sees through.
+
+    Their centres are made and projected ``_CELLS_AT_ONCE`` at a time, and a view tests only the
+    cells the views before it did not see through (the same union, a third less time on one view
+    at 20K points: the arrays of a chunk stay in cache).
+    """
+    free = np.zeros(len(cells), dtype=bool)
+    for start in range(0, len(cells), _CELLS_AT_ONCE):
+        chunk = cells[start:start + _CELLS_AT_ONCE]
+        centres = origin + np.column_stack(np.unravel_index(chunk, shape)) * cell
+        part = free[start:start + len(chunk)]
+        for image in images:
+            todo = np.flatnonzero(~part)
+            if not len(todo):
+                break
+            part[todo] = image.sees_through(centres[todo] if len(todo) < len(centres) else centres)
     return free
-
-
-def _shell_grid(points: np.ndarray, resolution: int, spacing_factor: float, shell_width: int,
-                hole_factor: float) -> tuple[np.ndarray, float, np.ndarray, np.ndarray]:
-    """Grid origin (3,) and cell, shell (nx, ny, nz) bool, and the (n, 2) nearest-neighbour distances."""
-    nn, _ = cKDTree(points).query(points, k=2)
-    spacing = float(nn[:, 1].mean())
-    lo, hi = points.min(axis=0), points.max(axis=0)
-    cell = max(float((hi - lo).max()) / resolution, spacing_factor * spacing, 1e-12)
-    mean_area = float(point_areas(points).mean())
-    reach = max(float(shell_width), hole_factor * np.sqrt(mean_area) / cell)
-    pad = _PAD + int(np.ceil(reach))
-    origin = lo - pad * cell
-    shape = tuple(np.ceil((hi - lo) / cell).astype(int) + 2 * pad + 1)
-    idx = np.clip(np.rint((points - origin) / cell).astype(np.int64), 0, np.array(shape) - 1)
-    shell = np.zeros(shape, dtype=bool)
-    shell[idx[:, 0], idx[:, 1], idx[:, 2]] = True
-    if reach > 0:
-        shell = ndimage.distance_transform_edt(~shell) <= reach + 1e-9
-    return origin, cell, shell, nn
 
 
 def plate_grid(points: np.ndarray, *, resolution: int = 128, spacing_factor: float = 1.0,
@@ -333,8 +347,13 @@ def plate_grid(points: np.ndarray, *, resolution: int = 128, spacing_factor: flo
     [True, False, False]
     """
     points = check_points(points, min_points=4)
-    resolution = check_int(resolution, name="resolution", minimum=4)
-    origin, cell, shell, _ = _shell_grid(points, resolution, spacing_factor, shell_width, hole_factor)
+    k = min(_AREA_NEIGHBOURS, len(points) - 1)
+    distances, _ = cKDTree(points).query(points, k=k + 1)
+    origin, cell, shell = _shell_grid(points, float(distances[:, 1].mean()),
+                                      float(_areas_from_distances(distances, k).mean()),
+                                      resolution=check_int(resolution, name="resolution", minimum=4),
+                                      spacing_factor=spacing_factor, shell_width=shell_width,
+                                      hole_factor=hole_factor)
     return OccupancyGrid(origin=origin, cell=cell, occupied=shell.copy(), shell=shell, closed=True,
                          ambiguity=0.0)
 
@@ -375,20 +394,33 @@ def carved_grid(points: np.ndarray, viewpoints: np.ndarray, *, resolution: int =
     from .._validation import check_random_state
 
     points = check_points(points, min_points=4)
-    resolution = check_int(resolution, name="resolution", minimum=4)
-    rng = check_random_state(random_state)
-    viewpoints = per_point_viewpoints(viewpoints, len(points))
-    views = _distinct_views(viewpoints, rng)
+    return _carved_grid(points, per_point_viewpoints(viewpoints, len(points)),
+                        resolution=check_int(resolution, name="resolution", minimum=4),
+                        spacing_factor=spacing_factor, shell_width=shell_width, hole_factor=hole_factor,
+                        rng=check_random_state(random_state))
 
-    origin, cell, shell, nn = _shell_grid(points, resolution, spacing_factor, shell_width, hole_factor)
-    shape = shell.shape
+
+def _carved_grid(points: np.ndarray, viewpoints: np.ndarray, *, resolution: int = 128,
+                 spacing_factor: float = 1.0, shell_width: int = 1, hole_factor: float = 2.0,
+                 rng: np.random.Generator, distances: np.ndarray | None = None) -> OccupancyGrid:
+    """:func:`carved_grid` of valid arrays, ``viewpoints`` (n, 3) (the pipeline's entry: no checks).
+
+    ``distances`` (n, >= 13), each point's sorted distances to its nearest points, itself first:
+    a query already made, reused.
+    """
+    views = _distinct_views(viewpoints, rng)
+    if distances is None:
+        distances, _ = cKDTree(points).query(points, k=min(_AREA_NEIGHBOURS, len(points) - 1) + 1)
+    origin, cell, shell = _shell_grid(points, float(distances[:, 1].mean()),
+                                      float(_areas_from_distances(distances, min(_AREA_NEIGHBOURS,
+                                                                                 len(points) - 1)).mean()),
+                                      resolution=resolution, spacing_factor=spacing_factor,
+                                      shell_width=shell_width, hole_factor=hole_factor)
     flat = np.flatnonzero(~shell)
-    centres = origin + np.column_stack(np.unravel_index(flat, shape)) * cell
-    free_cells = np.zeros(len(flat), dtype=bool)
-    median_spacing = float(np.median(nn[:, 1]))
-    for view in views:
-        free_cells |= _free_in_view(points, view, centres, median_spacing)
-    occupied = np.ones(shape, dtype=bool)
+    median_spacing = float(np.median(distances[:, 1]))
+    free_cells = _free_cells([_DepthImage(points, view, median_spacing) for view in views], origin, cell,
+                             shell.shape, flat)
+    occupied = np.ones(shell.shape, dtype=bool)
     occupied.ravel()[flat[free_cells]] = False
     unseen = float(np.count_nonzero(~free_cells)) / occupied.size
     return OccupancyGrid(origin=origin, cell=cell, occupied=occupied, shell=shell, closed=True,

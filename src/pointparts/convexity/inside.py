@@ -393,17 +393,10 @@ def _occupancy_grid(points: np.ndarray, normals: np.ndarray, *, resolution: int 
         w_points, w_normals = points[source], normals[source]
         dist, _ = cKDTree(w_points).query(w_points, k=k + 1, workers=query_threads())
     areas = _areas_from_distances(dist, k)
-    lo, hi = points.min(axis=0), points.max(axis=0)
-    cell = max(float((hi - lo).max()) / resolution, spacing_factor * spacing, 1e-12)
-    # Cells within ``reach`` of a cell holding a sample form the shell; reach in cells.
-    mean_area = float(areas.mean()) * len(source) / len(points)
-    reach = max(float(shell_width), hole_factor * np.sqrt(mean_area) / cell)
-    pad = _PAD + int(np.ceil(reach))
-    origin = lo - pad * cell
-    shape = tuple(np.ceil((hi - lo) / cell).astype(int) + 2 * pad + 1)
-
-    idx = np.clip(np.rint((points - origin) / cell).astype(np.int64), 0, np.array(shape) - 1)
-    shell = _shell(idx, shape, reach)
+    origin, cell, shell = _shell_grid(points, spacing, float(areas.mean()) * len(source) / len(points),
+                                      resolution=resolution, spacing_factor=spacing_factor,
+                                      shell_width=shell_width, hole_factor=hole_factor)
+    shape = shell.shape
 
     regions, n_regions = ndimage.label(~shell)
     occupied = shell.copy()
@@ -450,6 +443,26 @@ def _occupancy_grid(points: np.ndarray, normals: np.ndarray, *, resolution: int 
               shape, cell, n_regions, ambiguity, openness, inside_cells)
     return OccupancyGrid(origin=origin, cell=cell, occupied=occupied, shell=shell, closed=closed,
                          ambiguity=float(ambiguity))
+
+
+def _shell_grid(points: np.ndarray, spacing: float, mean_area: float, *, resolution: int,
+                spacing_factor: float, shell_width: int,
+                hole_factor: float) -> tuple[np.ndarray, float, np.ndarray]:
+    """Grid origin (3,), cell and shell (nx, ny, nz) bool of the points (n, 3).
+
+    The cell is the box's longest side over ``resolution``, and at least ``spacing_factor``
+    times the points' mean ``spacing``; the shell is every cell within ``shell_width`` cells,
+    or ``hole_factor`` times the radius of a sample's disc (of ``mean_area``), of a cell
+    holding a point; the box is padded by ``_PAD`` cells beyond the shell.
+    """
+    lo, hi = points.min(axis=0), points.max(axis=0)
+    cell = max(float((hi - lo).max()) / resolution, spacing_factor * spacing, 1e-12)
+    reach = max(float(shell_width), hole_factor * np.sqrt(mean_area) / cell)  # in cells
+    pad = _PAD + int(np.ceil(reach))
+    origin = lo - pad * cell
+    shape = tuple(np.ceil((hi - lo) / cell).astype(int) + 2 * pad + 1)
+    idx = np.clip(np.rint((points - origin) / cell).astype(np.int64), 0, np.array(shape) - 1)
+    return origin, cell, _shell(idx, shape, reach)
 
 
 def _shell(cells: np.ndarray, shape: tuple[int, ...], reach: float) -> np.ndarray:
