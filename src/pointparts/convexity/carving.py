@@ -302,9 +302,9 @@ def _free_cells(images: list[_DepthImage], origin: np.ndarray, cell: float, shap
                 cells: np.ndarray) -> np.ndarray:
     """(m,) bool: the grid cells (m,) (flat indices) some view sees through.
 
-    Their centres are made and projected ``_CELLS_AT_ONCE`` at a time, and a view tests only the
-    cells the views before it did not see through (the same union, a third less time on one view
-    at 20K points: the arrays of a chunk stay in cache).
+    Their centres are made and projected ``_CELLS_AT_ONCE`` at a time (the arrays of a chunk stay
+    in cache), and a view tests only the cells the views before it did not see through: the same
+    union as every view over every cell.
     """
     free = np.zeros(len(cells), dtype=bool)
     for start in range(0, len(cells), _CELLS_AT_ONCE):
@@ -317,6 +317,22 @@ def _free_cells(images: list[_DepthImage], origin: np.ndarray, cell: float, shap
                 break
             part[todo] = image.sees_through(centres[todo] if len(todo) < len(centres) else centres)
     return free
+
+
+def _sorted_distances(points: np.ndarray) -> np.ndarray:
+    """(n, 13) each point's sorted distances to its 12 nearest points (or n - 1), itself first."""
+    return cKDTree(points).query(points, k=min(_AREA_NEIGHBOURS, len(points) - 1) + 1)[0]
+
+
+def _surface_shell(points: np.ndarray, distances: np.ndarray, *, resolution: int, spacing_factor: float,
+                   shell_width: int, hole_factor: float) -> tuple[np.ndarray, float, np.ndarray]:
+    """Grid origin (3,), cell and shell (nx, ny, nz) bool of the points (n, 3), built as the
+    winding-number grid's (:func:`.inside._shell_grid`), their spacing and sample areas read off
+    ``distances`` (n, >= 13), each point's sorted distances to its nearest points, itself first."""
+    k = min(_AREA_NEIGHBOURS, distances.shape[1] - 1)
+    mean_area = float(_areas_from_distances(distances, k).mean())
+    return _shell_grid(points, float(distances[:, 1].mean()), mean_area, resolution=resolution,
+                       spacing_factor=spacing_factor, shell_width=shell_width, hole_factor=hole_factor)
 
 
 def plate_grid(points: np.ndarray, *, resolution: int = 128, spacing_factor: float = 1.0,
@@ -347,13 +363,10 @@ def plate_grid(points: np.ndarray, *, resolution: int = 128, spacing_factor: flo
     [True, False, False]
     """
     points = check_points(points, min_points=4)
-    k = min(_AREA_NEIGHBOURS, len(points) - 1)
-    distances, _ = cKDTree(points).query(points, k=k + 1)
-    origin, cell, shell = _shell_grid(points, float(distances[:, 1].mean()),
-                                      float(_areas_from_distances(distances, k).mean()),
-                                      resolution=check_int(resolution, name="resolution", minimum=4),
-                                      spacing_factor=spacing_factor, shell_width=shell_width,
-                                      hole_factor=hole_factor)
+    origin, cell, shell = _surface_shell(points, _sorted_distances(points),
+                                         resolution=check_int(resolution, name="resolution", minimum=4),
+                                         spacing_factor=spacing_factor, shell_width=shell_width,
+                                         hole_factor=hole_factor)
     return OccupancyGrid(origin=origin, cell=cell, occupied=shell.copy(), shell=shell, closed=True,
                          ambiguity=0.0)
 
@@ -409,13 +422,10 @@ def _carved_grid(points: np.ndarray, viewpoints: np.ndarray, *, resolution: int 
     a query already made, reused.
     """
     views = _distinct_views(viewpoints, rng)
-    if distances is None:
-        distances, _ = cKDTree(points).query(points, k=min(_AREA_NEIGHBOURS, len(points) - 1) + 1)
-    origin, cell, shell = _shell_grid(points, float(distances[:, 1].mean()),
-                                      float(_areas_from_distances(distances, min(_AREA_NEIGHBOURS,
-                                                                                 len(points) - 1)).mean()),
-                                      resolution=resolution, spacing_factor=spacing_factor,
-                                      shell_width=shell_width, hole_factor=hole_factor)
+    distances = _sorted_distances(points) if distances is None else distances
+    origin, cell, shell = _surface_shell(points, distances, resolution=resolution,
+                                         spacing_factor=spacing_factor, shell_width=shell_width,
+                                         hole_factor=hole_factor)
     flat = np.flatnonzero(~shell)
     median_spacing = float(np.median(distances[:, 1]))
     free_cells = _free_cells([_DepthImage(points, view, median_spacing) for view in views], origin, cell,
