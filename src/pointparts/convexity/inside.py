@@ -451,9 +451,10 @@ def _shell_grid(points: np.ndarray, spacing: float, mean_area: float, *, resolut
     """Grid origin (3,), cell and shell (nx, ny, nz) bool of the points (n, 3).
 
     The cell is the box's longest side over ``resolution``, and at least ``spacing_factor``
-    times the points' mean ``spacing``; the shell is every cell within ``shell_width`` cells,
-    or ``hole_factor`` times the radius of a sample's disc (of ``mean_area``), of a cell
-    holding a point; the box is padded by ``_PAD`` cells beyond the shell.
+    times the points' mean ``spacing``; the shell is every cell within the larger of
+    ``shell_width`` cells and ``hole_factor`` times the square root of ``mean_area`` (a point's
+    share of the surface) of a cell holding a point; the box is padded by ``_PAD`` cells beyond
+    the shell.
     """
     lo, hi = points.min(axis=0), points.max(axis=0)
     cell = max(float((hi - lo).max()) / resolution, spacing_factor * spacing, 1e-12)
