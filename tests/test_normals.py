@@ -84,6 +84,24 @@ def test_estimated_normals_agree_with_true_normals(shapes, name):
     assert (cos > 0).mean() > 0.99  # and outward
 
 
+def test_normals_from_a_query_already_made_are_the_same(shapes, monkeypatch):
+    """The pipeline's 65-neighbour query, handed over, replaces the two queries of their own and
+    gives the same normals, to the bit (the first 16 and 11 neighbours of a sorted query are theirs)."""
+    from scipy.spatial import cKDTree
+
+    import pointparts.normals as normals_module
+
+    points = shapes["snowman"].points
+    query = cKDTree(points).query(points, k=65)
+    own = normals_module._estimate_normals(points)
+
+    def no_tree(*args, **kwargs):
+        raise AssertionError("a k-d tree was built")
+
+    monkeypatch.setattr(normals_module, "cKDTree", no_tree)
+    assert np.array_equal(normals_module._estimate_normals(points, query=query), own)
+
+
 @pytest.mark.parametrize("name", ["dumbbell", "snowman"])
 def test_normals_of_a_subset_are_the_whole_clouds_at_those_points(shapes, name):
     """The same PCA (neighbourhoods in the whole cloud); the tree among the subset orients them alike."""

@@ -44,9 +44,9 @@ def test_a_large_cloud_is_reoriented_from_a_subset(monkeypatch, animal, how):
 
     original, centres = normals_module._local_pca, []
 
-    def counting(points, n_neighbors, at=None):
+    def counting(points, n_neighbors, at=None, neighbours=None):
         centres.append(len(points) if at is None else len(at))
-        return original(points, n_neighbors, at)
+        return original(points, n_neighbors, at, neighbours)
 
     monkeypatch.setattr(normals_module, "_local_pca", counting)
     monkeypatch.setattr(front, "_ORIENT_POINTS", 1500)

@@ -14,18 +14,25 @@ __all__ = ["estimate_normals", "orient_normals", "smooth_normals", "surface_vari
 _CHUNK = 200_000
 
 
-def _local_pca(points: np.ndarray, n_neighbors: int,
-               at: np.ndarray | None = None) -> tuple[np.ndarray, np.ndarray]:
-    """Smallest eigenvector and surface variation of the k-neighbourhood of each point (of ``points[at]``)."""
+def _local_pca(points: np.ndarray, n_neighbors: int, at: np.ndarray | None = None,
+               neighbours: np.ndarray | None = None) -> tuple[np.ndarray, np.ndarray]:
+    """Smallest eigenvector and surface variation of the k-neighbourhood of each point (of ``points[at]``).
+
+    ``neighbours`` (n, >= k), each point's nearest points sorted by distance, itself first: a
+    query of every point already made (``at`` None), read instead of a new one.
+    """
     k = min(n_neighbors, len(points))
-    tree = cKDTree(points)
+    tree = cKDTree(points) if neighbours is None else None
     centres = points if at is None else points[at]
     n = len(centres)
     normals = np.empty((n, 3))
     variation = np.empty(n)
     for start in range(0, n, _CHUNK):
         stop = min(start + _CHUNK, n)
-        _, idx = tree.query(centres[start:stop], k=k, workers=query_threads())
+        if tree is None:
+            idx = neighbours[start:stop, :k]
+        else:
+            _, idx = tree.query(centres[start:stop], k=k, workers=query_threads())
         nb = points[idx.reshape(stop - start, k)]
         nb = nb - nb.mean(axis=1, keepdims=True)
         cov = np.einsum("nki,nkj->nij", nb, nb)
@@ -98,13 +105,19 @@ def orient_normals(points: np.ndarray, normals: np.ndarray, *, n_neighbors: int 
     return _orient_normals(points, normals, n_neighbors)
 
 
-def _orient_normals(points: np.ndarray, normals: np.ndarray, n_neighbors: int) -> np.ndarray:
-    """:func:`orient_normals` of valid arrays, unit normals (no checks, no copies)."""
+def _orient_normals(points: np.ndarray, normals: np.ndarray, n_neighbors: int,
+                    query: tuple[np.ndarray, np.ndarray] | None = None) -> np.ndarray:
+    """:func:`orient_normals` of valid arrays, unit normals (no checks, no copies); ``query``, the
+    distances and indices (n, >= n_neighbors + 1) of every point's nearest points sorted, itself
+    first, a query already made."""
     n = len(points)
     if n < 2:
         return normals
     k = min(n_neighbors + 1, n)
-    dist, idx = cKDTree(points).query(points, k=k, workers=query_threads())
+    if query is None:
+        dist, idx = cKDTree(points).query(points, k=k, workers=query_threads())
+    else:
+        dist, idx = query[0][:, :k], query[1][:, :k]
     rows = np.repeat(np.arange(n), k - 1)
     cols = idx[:, 1:].ravel()
     length = dist[:, 1:].ravel()
@@ -176,18 +189,23 @@ def estimate_normals(points: np.ndarray, *, n_neighbors: int = 16, orient: bool 
 
 
 def _estimate_normals(points: np.ndarray, n_neighbors: int = 16, *, orient: bool = True,
-                      at: np.ndarray | None = None) -> np.ndarray:
+                      at: np.ndarray | None = None,
+                      query: tuple[np.ndarray, np.ndarray] | None = None) -> np.ndarray:
     """:func:`estimate_normals` of valid points, n >= 3 (the front's entry: no checks, no copies).
 
     With ``at`` (m,) int64, only the normals of ``points[at]``, (m, 3): each from its
     neighbourhood in the whole cloud (the same PCA as without ``at``), oriented by a spanning
     tree among those m points alone (a method that reads the normals of a subset pays for m).
+    ``query``: the distances and indices (n, >= n_neighbors) of every point's nearest points,
+    sorted, itself first (without ``at``), a query already made: read instead of two new ones.
     """
-    normals, _ = _local_pca(points, n_neighbors, at)
+    if at is not None:
+        query = None
+    normals, _ = _local_pca(points, n_neighbors, at, None if query is None else query[1])
     if orient:
         # Unit length to the last bit, as check_normals makes them (eigh's vectors are within an ulp).
         normals = _orient_normals(points if at is None else points[at],
-                                  normals / np.linalg.norm(normals, axis=1)[:, None], 10)
+                                  normals / np.linalg.norm(normals, axis=1)[:, None], 10, query)
     return normals
 
 

@@ -533,9 +533,9 @@ def test_normals_are_estimated_only_where_a_large_cloud_is_read(monkeypatch):
 
     original, centres = normals_module._local_pca, []
 
-    def counting(points, n_neighbors, at=None):
+    def counting(points, n_neighbors, at=None, neighbours=None):
         centres.append(len(points) if at is None else len(at))
-        return original(points, n_neighbors, at)
+        return original(points, n_neighbors, at, neighbours)
 
     monkeypatch.setattr(normals_module, "_local_pca", counting)
     shape = datasets.dumbbell(6000, random_state=1)

@@ -193,7 +193,8 @@ def run(points: np.ndarray, normals: np.ndarray | None, options: ConvexityOption
     given_normals = normals is not None
     if normals is None:  # none given: estimated where they are read (the subset), the others carried
         with stage("estimating normals"):
-            normals = _estimate_normals(all_points, at=keep)
+            normals = _estimate_normals(all_points, at=keep,
+                                        query=None if keep is not None else (near.distances, near.indices))
     with stage("occupancy grid"):
         grid, normals, occupancy = _occupancy(points, normals, viewpoint, options, rng, near.distances)
     with stage("lines of sight"):
