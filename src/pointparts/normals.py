@@ -196,8 +196,9 @@ def _estimate_normals(points: np.ndarray, n_neighbors: int = 16, *, orient: bool
     With ``at`` (m,) int64, only the normals of ``points[at]``, (m, 3): each from its
     neighbourhood in the whole cloud (the same PCA as without ``at``), oriented by a spanning
     tree among those m points alone (a method that reads the normals of a subset pays for m).
-    ``query``: the distances and indices (n, >= n_neighbors) of every point's nearest points,
-    sorted, itself first (without ``at``), a query already made: read instead of two new ones.
+    ``query``: the distances and indices (n, >= max(n_neighbors, 11)) of every point's nearest
+    points, sorted, itself first, a query already made: read instead of two new ones (only
+    without ``at``, whose neighbourhoods are in the whole cloud; ignored with it).
     """
     if at is not None:
         query = None
