@@ -197,11 +197,9 @@ def _estimate_normals(points: np.ndarray, n_neighbors: int = 16, *, orient: bool
     neighbourhood in the whole cloud (the same PCA as without ``at``), oriented by a spanning
     tree among those m points alone (a method that reads the normals of a subset pays for m).
     ``query``: the distances and indices (n, >= max(n_neighbors, 11)) of every point's nearest
-    points, sorted, itself first, a query already made: read instead of two new ones (only
-    without ``at``, whose neighbourhoods are in the whole cloud; ignored with it).
+    points, sorted, itself first, a query already made: read instead of two new ones (without
+    ``at`` only: the caller knows whether its query is of these points).
     """
-    if at is not None:
-        query = None
     normals, _ = _local_pca(points, n_neighbors, at, None if query is None else query[1])
     if orient:
         # Unit length to the last bit, as check_normals makes them (eigh's vectors are within an ulp).
