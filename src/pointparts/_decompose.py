@@ -362,8 +362,8 @@ def _sign_flips(points: np.ndarray, normals: np.ndarray, n_neighbors: int = 8) -
     is taken near the densities the threshold was set at: for signs facing a sensor it falls
     as the spacing (0.027 at 20K points, 0.016 at 60K, 0.004 over every point of a million).
     """
-    step = -(-len(points) // _FLIP_NEIGHBOURS)
-    points, normals = points[::step], normals[::step]
+    step = -(-len(points) // _FLIP_NEIGHBOURS)  # copied: gathers from a strided view cost ten times more
+    points, normals = np.ascontiguousarray(points[::step]), np.ascontiguousarray(normals[::step])
     every = -(-len(points) // _FLIP_PROBES)
     probe, own = points[::every], normals[::every]
     dist, idx = cKDTree(points).query(probe, k=n_neighbors + 1, workers=query_threads())

@@ -84,10 +84,12 @@ def flat_rank(local: np.ndarray) -> int:
     (1, 2, 3)
     """
     centred, variance, axes = _principal_axes(local)
+    if 0.0 < 1e-6 * variance[2] < variance[0]:  # clearly spread in three directions (the cheap test)
+        return 3
     extent = float(np.abs(centred @ axes[:, 2]).max()) if len(local) else 0.0
     if extent == 0.0:
         return 0
-    if variance[0] > 1e-6 * variance[2]:  # clearly spread in three directions (the cheap test)
+    if variance[0] > 1e-6 * variance[2]:
         return 3
     if np.abs(centred @ axes[:, 0]).max() > COLLINEAR_TOLERANCE * extent:
         return 3

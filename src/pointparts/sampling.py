@@ -150,8 +150,9 @@ def _lexicographic_order(points: np.ndarray) -> np.ndarray:
     ``np.lexsort(points.T[::-1])`` does: one sort of x when no two x are equal (the usual case;
     any sort gives that one order, and numpy's default is four times faster than its stable
     sort on a million points), the full sort otherwise."""
-    order = np.argsort(points[:, 0])
-    x = points[order, 0]
+    x = np.ascontiguousarray(points[:, 0])  # argsort of a column copied takes 0.75 of the strided one
+    order = np.argsort(x)
+    x = x[order]
     if (x[1:] == x[:-1]).any():
         order = np.lexsort(points.T[::-1])
     return order

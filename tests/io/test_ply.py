@@ -64,6 +64,26 @@ def test_round_trip(tmp_path, text, order):
     np.testing.assert_array_equal(r.attributes["class"], d.attributes["class"])
 
 
+@pytest.mark.parametrize("order", ["<", ">"])
+def test_binary_points_written_in_chunks_are_the_bytes_plyfile_writes(tmp_path, monkeypatch, order):
+    import pointparts.io.ply as ply
+
+    d = _cloud(np.random.default_rng(1), n=23)
+    monkeypatch.setattr(ply, "_ROWS_AT_ONCE", 5)  # five chunks, the last of three rows
+    write_ply(tmp_path / "ours.ply", d, byte_order=order)
+    read = read_ply(tmp_path / "ours.ply").attributes  # the PLY types write_ply chose
+    columns = [*d.points.T, *d.normals.T, *d.colors.T, *d.attributes.values()]
+    types = [("x", "f8"), ("y", "f8"), ("z", "f8"), ("nx", "f8"), ("ny", "f8"), ("nz", "f8"),
+             ("red", "u1"), ("green", "u1"), ("blue", "u1"), *((k, read[k].dtype) for k in d.attributes)]
+    vertex = np.empty(23, dtype=types)
+    for (name, _), column in zip(types, columns, strict=True):
+        vertex[name] = column
+    theirs = tmp_path / "theirs.ply"
+    plyfile.PlyData([plyfile.PlyElement.describe(vertex, "vertex")],
+                    byte_order=order).write(str(theirs))
+    assert (tmp_path / "ours.ply").read_bytes() == theirs.read_bytes()
+
+
 def test_points_only_without_normals(tmp_path):
     path = tmp_path / "p.ply"
     write_ply(path, PointCloudData(np.arange(36.0).reshape(12, 3)))

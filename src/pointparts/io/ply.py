@@ -8,6 +8,7 @@ split into triangle fans).
 
 from __future__ import annotations
 
+import contextlib
 import io
 import os
 from typing import IO, Any
@@ -28,6 +29,8 @@ _TYPE_SIZES = {"char": 1, "uchar": 1, "int8": 1, "uint8": 1, "short": 2, "ushort
                "uint16": 2, "int": 4, "uint": 4, "int32": 4, "uint32": 4, "float": 4, "float32": 4,
                "double": 8, "float64": 8}
 _HEADER_LIMIT = 1 << 20
+_ROWS_AT_ONCE = 65_536
+"""Vertices that a binary point cloud's writer fills and writes at a time."""
 
 
 def _read_bytes(file: str | os.PathLike | IO[bytes]) -> bytes:
@@ -378,11 +381,15 @@ def write_ply(file: str | os.PathLike | IO[bytes], data: PointCloudData, *, text
             fields.append((c, data.colors[:, i], np.dtype("u1")))
     for key, values in data.attributes.items():
         fields.append((key, np.asarray(values), _ply_dtype(values)))
+    mesh = data.faces is not None and data.face_index is None and len(data.faces)
+    if not text and not mesh:
+        _write_binary_points(file, fields, n, byte_order)
+        return
     vertex = np.empty(n, dtype=[(k, dt) for k, _, dt in fields])
     for k, v, _ in fields:
         vertex[k] = v
     elements = [plyfile.PlyElement.describe(vertex, "vertex")]
-    if data.faces is not None and data.face_index is None and len(data.faces):
+    if mesh:
         face_fields = [("vertex_indices", np.asarray(data.faces), np.dtype("i4"))]
         if face_colors is not None:
             face_fields += [(c, np.asarray(face_colors)[:, i], np.dtype("u1"))
@@ -399,6 +406,28 @@ def write_ply(file: str | os.PathLike | IO[bytes], data: PointCloudData, *, text
             ply.write(fh)
     else:
         ply.write(file)
+
+
+def _write_binary_points(file: str | os.PathLike | IO[bytes], fields: list[tuple[str, np.ndarray, np.dtype]],
+                         n: int, byte_order: str) -> None:
+    """Binary PLY of one vertex element, the bytes plyfile writes, filled and written
+    :data:`_ROWS_AT_ONCE` rows at a time: a million points with labels and levels are an 87 MB
+    record array, whose fill cost three to four times the writing, and as much memory again."""
+    import plyfile
+
+    record = np.dtype([(k, dt.newbyteorder(byte_order)) for k, _, dt in fields])
+    empty = plyfile.PlyElement.describe(np.empty(0, dtype=record), "vertex")
+    header = plyfile.PlyData([empty], text=False, byte_order=byte_order).header
+    header = header.replace("\nelement vertex 0\n", f"\nelement vertex {n}\n", 1) + "\n"
+    rows = np.empty(min(n, _ROWS_AT_ONCE), dtype=record)
+    with contextlib.ExitStack() as stack:
+        fh = stack.enter_context(open(file, "wb")) if isinstance(file, (str, os.PathLike)) else file
+        fh.write(header.encode("ascii"))
+        for start in range(0, n, _ROWS_AT_ONCE):
+            chunk = rows[:min(n - start, _ROWS_AT_ONCE)]
+            for k, v, _ in fields:
+                chunk[k] = v[start:start + len(chunk)]
+            fh.write(chunk.data)
 
 
 _readers = {".ply": read_ply}
