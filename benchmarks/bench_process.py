@@ -123,7 +123,7 @@ def main(argv: list[str] | None = None) -> int:
             ply, xyz, d = write_clouds(n, folder, not args.no_normals, peer is not None)
             settings = peer_settings(d)
             times: dict[str, list[float]] = {"pp": [], "mb": [], "cpc": [], "lccp": [], "base": [], "old": [],
-                                             "pp_cpu": [], "cpc_cpu": [], "old_cpu": []}
+                                             "pp_cpu": [], "cpc_cpu": [], "old_cpu": [], "old_mb": []}
             for _ in range(args.repeat):
                 out = folder / "out.ply"
                 labels = str(folder / "l.txt")
@@ -134,10 +134,11 @@ def main(argv: list[str] | None = None) -> int:
                 times["mb"].append(mb)
                 if args.old_src is not None:
                     os.environ["PYTHONPATH"] = str(args.old_src)
-                    seconds, cpu, _ = run([*env_python, str(ply), "-o", str(out), "--labels",
-                                           str(folder / "l.txt"), "--overwrite"])
+                    seconds, cpu, mb = run([*env_python, str(ply), "-o", str(out), "--labels",
+                                            str(folder / "l.txt"), "--overwrite"])
                     times["old"].append(seconds)
                     times["old_cpu"].append(cpu)
+                    times["old_mb"].append(mb)
                     os.environ["PYTHONPATH"] = str(src)
                 if peer is not None:
                     seconds, cpu, _ = run([str(peer), "cpc", str(xyz), str(folder / "cpc.txt"), *settings],
@@ -158,7 +159,8 @@ def main(argv: list[str] | None = None) -> int:
         if med["old"] == med["old"]:  # not NaN: --old-src was given
             print(f"{n:,} points: before the change {med['old']:.2f} s, "
                   f"now / before {med['pp'] / med['old']:.2f} "
-                  f"(CPU time: {med['pp_cpu'] / med['old_cpu']:.2f})")
+                  f"(CPU time: {med['pp_cpu'] / med['old_cpu']:.2f}; "
+                  f"median peak {med['old_mb']:.0f} MB before)")
     for n, med in rows:
         if med["cpc_cpu"] == med["cpc_cpu"]:
             print(f"{n:,} points: CPU seconds pointparts {med['pp_cpu']:.2f}, CPC {med['cpc_cpu']:.2f}, "

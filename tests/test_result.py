@@ -108,6 +108,17 @@ def test_nodes_and_labels_at_depth(depth, nodes, labels):
     assert out.tolist() == labels
 
 
+def test_labels_at_depth_number_parts_by_their_first_point():
+    # Points may end in inner nodes (point 5 in the root), and node 5 holds none.
+    tree = PartTree(parent=np.array([-1, 0, 0, 2, 2, 1]), depth=np.array([0, 1, 1, 2, 2, 2]),
+                    size=np.array([6, 0, 5, 1, 2, 0]), representative=np.zeros(6, dtype=np.int64),
+                    weight=np.ones(6), point_node=np.array([4, 2, 4, 3, 2, 0]))
+    assert tree.labels_at_depth(0).tolist() == [0, 0, 0, 0, 0, 0]
+    assert tree.labels_at_depth(1).tolist() == [0, 0, 0, 0, 0, 1]
+    assert tree.labels_at_depth(2).tolist() == [0, 1, 0, 2, 1, 3]
+    assert tree.labels_at_depth(1).tolist() == [0, 0, 0, 0, 0, 1]  # again, from the first points found once
+
+
 def test_nodes_at_depth_does_not_change_the_tree():
     tree = make_tree()
     tree.nodes_at_depth(0)

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import functools
 from dataclasses import dataclass, field
 from typing import Any
 
@@ -142,13 +143,25 @@ class PartTree:
         (n_points,) int64
             For every point, its ancestor of depth ``min(depth, depth of its leaf)``.
         """
-        node = np.arange(self.n_nodes)  # the ancestor of every node at that depth, then of every point
+        return self._ancestors(depth)[self.point_node]
+
+    def _ancestors(self, depth: int) -> np.ndarray:
+        """(n_nodes,) the ancestor of every node at ``depth`` (itself when it is no deeper)."""
+        node = np.arange(self.n_nodes)
         for _ in range(self.max_depth):
             deep = self.depth[node] > depth
             if not deep.any():
                 break
             node[deep] = self.parent[node[deep]]
-        return node[self.point_node]
+        return node
+
+    @functools.cached_property
+    def _first_points(self) -> np.ndarray:
+        """(n_nodes,) the first point that ends in each node (``n_points`` for none), found once:
+        each level's labels are then one gather over the points instead of six passes."""
+        first = np.full(self.n_nodes, self.n_points, dtype=np.int64)
+        np.minimum.at(first, self.point_node, np.arange(self.n_points))
+        return first
 
     def labels_at_depth(self, depth: int) -> np.ndarray:
         """Contiguous labels (0..k-1, first appearance order) at hierarchy level ``depth``.
@@ -161,7 +174,13 @@ class PartTree:
         >>> tree.labels_at_depth(1).tolist(), tree.labels_at_depth(2).tolist()
         ([0, 1, 1, 1], [0, 1, 2, 2])
         """
-        return relabel_sequential(self.nodes_at_depth(depth))
+        ancestor = self._ancestors(depth)
+        first = np.full(self.n_nodes, self.n_points, dtype=np.int64)  # each part's first point
+        np.minimum.at(first, ancestor, self._first_points)
+        present = np.flatnonzero(first < self.n_points)
+        label = np.zeros(self.n_nodes, dtype=np.int64)
+        label[present[np.argsort(first[present], kind="stable")]] = np.arange(present.size)
+        return label[ancestor][self.point_node]
 
     def colors(self) -> np.ndarray:
         """An RGB colour per node: parts shown together differ, and a part keeps its colour.

@@ -17,7 +17,7 @@ from typing import Any
 
 import numpy as np
 
-from .._validation import check_int
+from .._validation import _row_lengths, check_int
 from ..errors import FileFormatError, InvalidInputError
 from ..sampling import face_normals, sample_surface
 from . import las, mesh, npy, pcd, ply, text, vtk
@@ -181,18 +181,18 @@ def _check_read(name: str, data: PointCloudData) -> None:
     if n < MIN_POINTS:
         msg = f"{name}: has {n} points, but the decomposition needs at least {MIN_POINTS}"
         raise InvalidInputError(msg)
-    bad = ~np.isfinite(data.points).all(axis=1)
-    if bad.any():
+    if not np.isfinite(data.points).all():  # by rows only to say which: the test by rows is slower
+        bad = ~np.isfinite(data.points).all(axis=1)
         msg = (f"{name}: {int(bad.sum())} points have a NaN or infinite coordinate "
                f"(first: point {int(np.flatnonzero(bad)[0])})")
         raise FileFormatError(msg)
     if data.normals is not None:
-        bad = ~np.isfinite(data.normals).all(axis=1)
-        if bad.any():
+        if not np.isfinite(data.normals).all():
+            bad = ~np.isfinite(data.normals).all(axis=1)
             msg = (f"{name}: {int(bad.sum())} normals are NaN or infinite "
                    f"(first: point {int(np.flatnonzero(bad)[0])})")
             raise FileFormatError(msg)
-        zero = np.linalg.norm(data.normals, axis=1) < 1e-12
+        zero = _row_lengths(data.normals) < 1e-12
         if zero.any():
             msg = (f"{name}: {int(zero.sum())} normals have zero length "
                    f"(first: point {int(np.flatnonzero(zero)[0])})")

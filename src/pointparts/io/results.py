@@ -162,9 +162,17 @@ def _labels_bytes(path: Path, labels: np.ndarray) -> bytes:
         return buf.getvalue()
     if not labels.size:
         return b""
-    if labels.min() >= 0 and labels.max() < 65536:  # part labels: each value's line made once
-        lines = [f"{v}\n" for v in range(int(labels.max()) + 1)]
-        return "".join(map(lines.__getitem__, labels.tolist())).encode()
+    if labels.min() >= 0 and labels.max() < 65536:  # part labels: each value's line made once, as bytes
+        lines = [f"{v}\n".encode() for v in range(int(labels.max()) + 1)]
+        width = len(lines[-1])
+        table = np.zeros((len(lines), width), dtype=np.uint8)  # line v, padded to the longest
+        for v, line in enumerate(lines):
+            table[v, :len(line)] = np.frombuffer(line, dtype=np.uint8)
+        rows = table[labels]
+        if len(lines[0]) == width:  # every line as long
+            return rows.tobytes()
+        lengths = np.array([len(line) for line in lines])
+        return rows[np.arange(width) < lengths[labels][:, None]].tobytes()
     return ("\n".join(map(str, labels.tolist())) + "\n").encode()
 
 
