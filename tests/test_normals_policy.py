@@ -74,7 +74,7 @@ def test_policies_use_and_ignore(animal):
 
 @pytest.mark.parametrize("how", ["oriented", "random", "view"])
 def test_a_large_cloud_is_judged_on_a_subset(monkeypatch, how):
-    """120,000 points: the sign test reads 20,000 of them, with their neighbours among 40,000,
+    """120,000 points: the sign test reads 5,000 of them, with their neighbours among 40,000,
     and tells oriented normals from random signs and from signs that face a sensor."""
     import pointparts._decompose as front
 

@@ -46,8 +46,12 @@ __all__ = ["MIN_POINTS", "NORMALS_POLICIES", "PartDecomposer", "decompose"]
 _MAX_SIGN_FLIPS = 0.005
 """Given normals are re-oriented when more of their tangent neighbour pairs than this disagree in sign."""
 
-_FLIP_PROBES = 20_000
-"""Points at most whose neighbours tell oriented normals from arbitrary signs (:func:`_sign_flips`)."""
+_FLIP_PROBES = 5_000
+"""Points at most whose neighbours tell oriented normals from arbitrary signs (:func:`_sign_flips`).
+Against 20,000 probes, psb-dev's 57 models take the same decision in all 456 cases (closed samples
+of 20K and 50K points, normals oriented, flipped at random or facing a viewpoint; scans of 20K,
+signs as given or facing the sensor; the share moves by 0.0007 at most within 0.003 of the 0.005
+threshold), for 0.04 s less a 20K cloud (docs/PERFORMANCE.md, "Twenty-fifth session")."""
 
 _FLIP_NEIGHBOURS = 50_000
 """Points at most among which :func:`_sign_flips` looks for those neighbours (a k-d tree of them)."""
@@ -362,7 +366,7 @@ def _sign_flips(points: np.ndarray, normals: np.ndarray, n_neighbors: int = 8) -
     is taken near the densities the threshold was set at: for signs facing a sensor it falls
     as the spacing (0.027 at 20K points, 0.016 at 60K, 0.004 over every point of a million).
     """
-    step = -(-len(points) // _FLIP_NEIGHBOURS)  # copied: gathers from a strided view cost ten times more
+    step = -(-len(points) // _FLIP_NEIGHBOURS)  # copied: gathers from a strided view cost three times more
     points, normals = np.ascontiguousarray(points[::step]), np.ascontiguousarray(normals[::step])
     every = -(-len(points) // _FLIP_PROBES)
     probe, own = points[::every], normals[::every]

@@ -3,7 +3,8 @@
 Every vertex property is kept: ``x y z`` become the points, ``nx ny nz`` (or
 ``normal_x ...``) the normals, ``red green blue`` (uint8) the colours, everything else an
 attribute. A ``face`` element with ``vertex_indices`` makes the file a mesh (polygons are
-split into triangle fans).
+split into triangle fans). A binary point cloud's vertices are written here, a block of rows
+at a time, after plyfile's header: the bytes plyfile writes, without its whole-cloud record array.
 """
 
 from __future__ import annotations
