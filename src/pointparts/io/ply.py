@@ -421,8 +421,8 @@ def _write_binary_points(file: str | os.PathLike | IO[bytes], fields: list[tuple
     header = plyfile.PlyData([empty], text=False, byte_order=byte_order).header
     header = header.replace("\nelement vertex 0\n", f"\nelement vertex {n}\n", 1) + "\n"
     rows = np.empty(min(n, _ROWS_AT_ONCE), dtype=record)
-    with contextlib.ExitStack() as stack:
-        fh = stack.enter_context(open(file, "wb")) if isinstance(file, (str, os.PathLike)) else file
+    opened = open(file, "wb") if isinstance(file, (str, os.PathLike)) else contextlib.nullcontext(file)  # noqa: SIM115
+    with opened as fh:
         fh.write(header.encode("ascii"))
         for start in range(0, n, _ROWS_AT_ONCE):
             chunk = rows[:min(n - start, _ROWS_AT_ONCE)]
