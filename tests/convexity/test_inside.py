@@ -270,3 +270,17 @@ def test_clearance_is_the_exact_distance_to_the_nearest_free_cell(monkeypatch, f
     assert grid.clearance[tuple(centre)] == pytest.approx(1.0 / grid.cell, abs=3.0)  # about the radius
     full = np.ones((6, 5, 4), dtype=bool)
     assert np.array_equal(_clearance_field(full), ndimage.distance_transform_edt(full).astype(np.float32))
+
+
+def test_cells_of_a_leaking_region_take_the_inside_test_of_their_coarse_cell():
+    """Each cell decided cell by cell takes the winding test at the centre of its 2 x 2 x 2 block."""
+    points = _fibonacci_sphere(3000)
+    areas = np.full(len(points), 4.0 * np.pi / len(points))
+    shape, origin, cell = (23, 21, 22), np.full(3, -1.15), 0.1
+    members = np.sort(np.random.default_rng(0).choice(np.prod(shape), 4000, replace=False))
+    got = inside._decide_cells(points, points, areas, members, shape, origin, cell)
+    centres = origin + ((np.column_stack(np.unravel_index(members, shape)) // 2) * 2 + 0.5) * cell
+    expected = np.abs(inside._winding_number(points, points, centres, areas, 1.0)) > 0.5
+    assert np.array_equal(got, expected)
+    assert 0.1 < got.mean() < 0.9  # both inside and outside cells
+    assert np.array_equal(got, np.linalg.norm(centres, axis=1) < 1.0)
