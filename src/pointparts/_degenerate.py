@@ -89,8 +89,6 @@ def flat_rank(local: np.ndarray) -> int:
     extent = float(np.abs(centred @ axes[:, 2]).max()) if len(local) else 0.0
     if extent == 0.0:
         return 0
-    if variance[0] > 1e-6 * variance[2]:
-        return 3
     if np.abs(centred @ axes[:, 0]).max() > COLLINEAR_TOLERANCE * extent:
         return 3
     if variance[1] > 1e-6 * variance[2]:
