@@ -123,9 +123,9 @@ def decompose(
         those of its samples).
     normals : (n, 3) array-like, optional
         Outward normals; estimated from the points (PCA, oriented by a spanning tree) when omitted,
-        where the method reads them: the convexity method on a cloud of more than ``max_points``
-        estimates those of its subset only, and every other point's ``result.normals`` is its
-        nearest subset point's.
+        where the method reads them: the convexity method on a cloud larger than the subset it
+        reads (``max_closed_points`` or ``max_points``) estimates those of its subset only, and
+        every other point's ``result.normals`` is its nearest subset point's.
         Signs that are not consistent (PCL or Open3D normals: arbitrary, or facing a sensor)
         are handled by ``normals_policy``.
     viewpoint : (3,) or (n, 3) array-like, optional

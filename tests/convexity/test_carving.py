@@ -131,6 +131,18 @@ def test_a_scan_of_the_dumbbell_splits_its_seen_halves():
     assert rand_index_error(shape.labels[seen], result.labels) < 0.08
 
 
+def test_a_single_view_is_read_on_max_points_as_without_the_closed_trial(scanned_quadruped):
+    """A scan from its given viewpoint is not tried on the sparser ``max_closed_points`` subset:
+    read on ``max_points``, with the labels of a run that could not try it."""
+    shape, seen, viewpoint = scanned_quadruped
+    runs = [decompose(shape.points[seen], shape.normals[seen], viewpoint,
+                      method=ConvexityOptions(max_closed_points=m, max_points=4000, n_samples=500))
+            for m in (2000, 4000)]
+    assert runs[0].params["read_points"] == runs[1].params["read_points"] == 4000
+    assert runs[0].params["occupancy"] == "carved from the given viewpoint"
+    assert np.array_equal(runs[0].labels, runs[1].labels)
+
+
 def test_viewpoints_of_a_merged_cloud_are_assigned_and_checked():
     g = np.stack(np.meshgrid(np.linspace(-1, 1, 20), np.linspace(-1, 1, 20)), -1).reshape(-1, 2)
     sheets = np.vstack([np.column_stack([g, np.zeros(400)]), np.column_stack([g, np.ones(400)])])

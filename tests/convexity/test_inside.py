@@ -9,7 +9,9 @@ import numpy as np
 import pytest
 from scipy import ndimage
 
+from pointparts import ConvexityOptions
 from pointparts.convexity import inside
+from pointparts.convexity._pipeline import _occupancy
 from pointparts.convexity.inside import _clearance_field, occupancy_grid, point_areas, winding_number
 from pointparts.errors import InvalidInputError
 
@@ -184,8 +186,9 @@ def test_leaking_region_is_decided_cell_by_cell():
     assert not grid.contains(np.array([[0.0, 0, 1.5], [1.3, 0, 0]])).any()
 
 
-def test_an_open_grid_is_not_decided_cell_by_cell_when_the_caller_discards_it(monkeypatch):
-    """The pipeline's ``decide_open=False``: a closed grid is the same; an open one skips the cells."""
+def test_leaking_regions_are_decided_cell_by_cell_only_where_the_caller_reads_them(monkeypatch):
+    """``decide_leaks``: "closed" decides a closed grid's leaks as "always" does and skips an open
+    one's; "never" leaves them free and counts their cells (the pipeline's sparser trial)."""
     pts = _fibonacci_sphere(6000)
     leaky, half = pts[:, 2] < 0.97, pts[:, 2] > 0
     grids, decide_cells, calls = {}, inside._decide_cells, []
@@ -196,18 +199,36 @@ def test_an_open_grid_is_not_decided_cell_by_cell_when_the_caller_discards_it(mo
 
     monkeypatch.setattr(inside, "_decide_cells", counted)
     for name, keep in (("leaky", leaky), ("half", half)):
-        for decide in (True, False):
+        for decide in ("always", "closed", "never"):
             calls.clear()
             grid = inside._occupancy_grid(pts[keep], pts[keep], resolution=48, rng=np.random.default_rng(0),
-                                          decide_open=decide)
+                                          decide_leaks=decide)
             grids[name, decide] = grid, len(calls)
-    (closed, n_closed), (same, n_same) = grids["leaky", True], grids["leaky", False]
+    (closed, n_closed), (same, n_same) = grids["leaky", "always"], grids["leaky", "closed"]
     assert closed.closed and n_closed == n_same == 1
     assert np.array_equal(closed.occupied, same.occupied)
-    (decided, n_decided), (skipped, n_skipped) = grids["half", True], grids["half", False]
+    (left, n_left) = grids["leaky", "never"]
+    assert left.closed and n_left == 0 and left.leaking == closed.leaking > 0
+    assert not (left.occupied & ~closed.occupied).any()
+    assert 0 < int((closed.occupied & ~left.occupied).sum()) < closed.leaking  # the ball's, not the outside
+    (decided, n_decided), (skipped, n_skipped) = grids["half", "always"], grids["half", "closed"]
     assert not decided.closed and not skipped.closed
     assert n_decided == 1 and n_skipped == 0  # the half sphere's free space leaks: work saved
     assert decided.ambiguity == skipped.ambiguity
+
+
+def test_the_pipelines_closed_trial_takes_a_closed_grid_and_refuses_a_leaking_one():
+    """``_occupancy(closed_only=True)``: the winding-number grid of a whole sphere; None for one
+    with a hole (its grid closes only once its leaking region is decided cell by cell)."""
+    pts = _fibonacci_sphere(6000)
+    options = ConvexityOptions(resolution=48)
+    whole = _occupancy(pts, pts, None, options, np.random.default_rng(0), closed_only=True)
+    assert whole is not None and whole[2] == "winding number" and whole[0].leaking == 0
+    leaky = pts[:, 2] < 0.97
+    holed = pts[leaky], pts[leaky], None, options
+    assert _occupancy(*holed, np.random.default_rng(0), closed_only=True) is None
+    decided = _occupancy(*holed, np.random.default_rng(0))
+    assert decided[2] == "winding number" and decided[0].leaking > 0
 
 
 def test_invariant_to_translation_and_scale(sphere):

@@ -10,6 +10,7 @@ import pytest
 from scipy.cluster.vq import kmeans2
 from scipy.sparse import csr_array
 
+import pointparts.normals as normals_module
 from pointparts import ConvexityOptions, PartDecomposer, datasets, decompose
 from pointparts.convexity import MergeRule, convexity_decomposition, merge_pieces, over_segment
 from pointparts.convexity._pipeline import _medoid, _Neighbours
@@ -495,6 +496,38 @@ def test_large_cloud_is_decomposed_on_a_subset_and_every_point_labelled():
     assert rand_index_error(shuffled.labels, sub.labels[perm]) < 0.01
 
 
+@pytest.fixture
+def pca_centres(monkeypatch):
+    """The number of points whose PCA normals each call of ``normals._local_pca`` estimates."""
+    original, centres = normals_module._local_pca, []
+
+    def counting(points, n_neighbors, at=None, neighbours=None):
+        centres.append(len(points) if at is None else len(at))
+        return original(points, n_neighbors, at, neighbours)
+
+    monkeypatch.setattr(normals_module, "_local_pca", counting)
+    return centres
+
+
+def test_a_closed_cloud_is_read_on_max_closed_points_else_on_max_points(pca_centres):
+    """A subset of ``max_closed_points`` that closes the cloud is what the method reads (normals
+    estimated there only); a cloud that such a subset does not close without a leak (half the
+    dumbbell, cut along its axis) is read on ``max_points`` with the draws it had without the
+    trial, so its labels are those of a run that makes none."""
+    shape = datasets.dumbbell(6000, random_state=1)
+    closed = decompose(shape.points, method=ConvexityOptions(max_closed_points=1500, max_points=3000, **FAST))
+    assert pca_centres == [1500] and closed.params["read_points"] == 1500 and closed.labels.shape == (6000,)
+    assert closed.params["occupancy"] == "winding number"
+    assert closed.n_parts == shape.n_parts and rand_index_error(closed.labels, shape.labels) < 0.05
+    half = shape.points[:, 1] > shape.points[:, 1].mean()  # the dumbbell cut along its axis: open
+    options = dict(max_points=3000, **FAST)
+    p, n = shape.points[half], shape.normals[half]
+    opened = convexity_decomposition(p, n, max_closed_points=1500, **options)
+    untried = convexity_decomposition(p, n, max_closed_points=3000, **options)
+    assert opened.params["read_points"] == untried.params["read_points"] > 2900  # 3000, some isolated
+    assert np.array_equal(opened.labels, untried.labels)
+
+
 def test_every_left_out_point_finds_its_nearest_kept_point_near_or_far():
     """The expansion's query looks a few spacings far first, then without a bound: a point left
     out 50 spacings from every kept point (a stray) gets its nearest all the same."""
@@ -527,27 +560,18 @@ def test_neighbours_without_dropped_points_are_those_of_the_rest():
     assert np.array_equal(few.indices, _Neighbours.of(points[30:40]).indices)
 
 
-def test_normals_are_estimated_only_where_a_large_cloud_is_read(monkeypatch):
+def test_normals_are_estimated_only_where_a_large_cloud_is_read(pca_centres):
     """No normals given: PCA of the subset the method works on; the others carry their nearest's."""
-    import pointparts.normals as normals_module
-
-    original, centres = normals_module._local_pca, []
-
-    def counting(points, n_neighbors, at=None, neighbours=None):
-        centres.append(len(points) if at is None else len(at))
-        return original(points, n_neighbors, at, neighbours)
-
-    monkeypatch.setattr(normals_module, "_local_pca", counting)
     shape = datasets.dumbbell(6000, random_state=1)
     result = decompose(shape.points, method=ConvexityOptions(max_points=2000, **FAST))
-    assert centres == [2000] and result.params["normals_used"] == "estimated"
+    assert pca_centres == [2000] and result.params["normals_used"] == "estimated"
     assert result.n_parts == shape.n_parts and rand_index_error(result.labels, shape.labels) < 0.05
     assert result.normals.shape == (6000, 3) and np.allclose(np.linalg.norm(result.normals, axis=1), 1.0)
     assert np.mean(np.einsum("ij,ij->i", result.normals, shape.normals) > 0.5) > 0.97
     assert len(np.unique(result.normals, axis=0)) <= 2000  # 4000 points carry a kept point's normal
-    centres.clear()
+    pca_centres.clear()
     decompose(shape.points[:1500], method=ConvexityOptions(max_points=2000, **FAST))
-    assert centres == [1500]  # a cloud read whole: every point's normal, as before
+    assert pca_centres == [1500]  # a cloud read whole: every point's normal, as before
 
 
 @pytest.mark.slow

@@ -22,8 +22,10 @@ clouds). The method:
    cut in a band around them (:func:`pointparts.graph.refine_boundaries`), cheap along concave
    edges.
 
-A cloud of more than ``max_points`` points is decomposed on a random subset of that many, and
-every other point takes the label of its nearest subset point. Convexity is undefined for a
+A cloud of more than ``max_closed_points`` (20,000) points that a random subset of that many
+closes without a leak is decomposed on that subset; another cloud of more than ``max_points``
+(50,000) on a random subset of that many (a scan is carved better from more points). Every
+other point takes the label of its nearest subset point. Convexity is undefined for a
 cloud that neither encloses a volume nor is one view, when no viewpoint is given (several
 scans merged without their viewpoints): the method raises
 :class:`pointparts.errors.NotClosedError`, and :func:`pointparts.decompose` falls back to its

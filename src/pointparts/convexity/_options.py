@@ -91,6 +91,10 @@ class ConvexityOptions(MethodOptions):
         "parts")
     max_points: int = option(50_000, Interval(int, MIN_POINTS),
                              "a larger cloud is decomposed on a random subset of this many points")
+    max_closed_points: int = option(20_000, Interval(int, MIN_POINTS),
+                                    "a larger cloud is decomposed on a random subset of this many points "
+                                    "when their winding numbers close it without a leak (else on one of "
+                                    "max_points)")
 
     @property
     def merge_rule(self) -> MergeRule:

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import copy
 import logging
 import warnings
 from collections.abc import Callable
@@ -168,46 +169,50 @@ def run(points: np.ndarray, normals: np.ndarray | None, options: ConvexityOption
     BLAS runs on one thread (:func:`.._validation.one_blas_thread`).
     ``viewpoint`` (n, 3), the sensor position of every point, or None: a cloud that encloses
     no volume is carved along its sensor rays (:mod:`.carving`), from these viewpoints or
-    from one estimated. ``normals`` None (none given): PCA normals of the points the method
-    reads (every point, or its subset of ``max_points``); every other point's normal in the
-    result is its nearest read point's. Isolated points (stray returns far from the surface,
-    :func:`..graph.neighborhood._isolated_points`) are left out of what the method reads and
-    take the labels of their nearest read point, as the points outside the subset do.
+    from one estimated. A cloud of more than ``max_closed_points`` is read on a random subset of
+    that many when they close it without a leak, else on one of ``max_points`` (or every point).
+    ``normals`` None (none given): PCA normals of the points the method reads; every other
+    point's normal in the result is its nearest read point's. Isolated points (stray returns
+    far from the surface, :func:`..graph.neighborhood._isolated_points`) are left out of what
+    the method reads and take the labels of their nearest read point, as the points outside the
+    subset do.
     """
     stage = stage or (lambda name: nullcontext())
-    all_points, all_normals, keep = points, normals, None
-    if len(points) > options.max_points:
-        keep = random_subset(points, options.max_points, rng)
-    work = points if keep is None else points[keep]
-    near = _Neighbours.of(work)
-    stray = _isolated_points(work, tree=near.tree, distances=near.distances)
-    if len(stray) - stray.sum() < MIN_POINTS:
-        stray[:] = False
-    if stray.any():  # stray returns would be farthest-point samples, and carve rays through the object
-        keep = np.flatnonzero(~stray) if keep is None else keep[~stray]
-        near = near.without(work, stray)
-        log.debug("convexity: %d isolated points left out, labelled by their nearest point", int(stray.sum()))
-    if keep is not None:
-        points, normals = points[keep], None if normals is None else normals[keep]
-        viewpoint = None if viewpoint is None else viewpoint[keep]
-    given_normals = normals is not None
-    if normals is None:  # none given: estimated where they are read (the subset), the others carried
-        with stage("estimating normals"):
-            normals = _estimate_normals(all_points, at=keep,
-                                        query=None if keep is not None else (near.distances, near.indices))
-    with stage("occupancy grid"):
-        grid, normals, occupancy = _occupancy(points, normals, viewpoint, options, rng, near.distances)
+    all_points, all_normals, found = points, normals, None
+    if options.max_closed_points < min(len(points), options.max_points):
+        # A closed cloud is read at the density the method was chosen at; a scan, or a subset
+        # these points do not close without a leak, is read as before, with its own draws.
+        trial = copy.deepcopy(rng)
+        keep = random_subset(points, options.max_closed_points, trial)
+        if not _one_view(points[keep], None if viewpoint is None else viewpoint[keep]):
+            read = _Reading.of(points, normals, viewpoint, keep, stage)
+            with stage("occupancy grid"):
+                found = _occupancy(read.points, read.normals, read.viewpoint, options, trial,
+                                   read.near.distances, closed_only=True)
+            if found is None:
+                log.debug("convexity: %d points do not close the cloud without a leak: read %d",
+                          len(read.points), min(len(points), options.max_points))
+            else:
+                rng = trial
+    if found is None:
+        keep = random_subset(points, options.max_points, rng) if len(points) > options.max_points else None
+        read = _Reading.of(points, normals, viewpoint, keep, stage)
+        with stage("occupancy grid"):
+            found = _occupancy(read.points, read.normals, read.viewpoint, options, rng, read.near.distances)
+    grid, normals, occupancy = found
+    points, near, keep = read.points, read.near, read.keep
     with stage("lines of sight"):
         samples = _Samples.build(points, normals, grid, options)
     with stage("pieces and merges"):
-        pieces, merge, k = _pieces_and_merges(samples, grid, options, n_parts, rng, occupancy, given_normals)
+        pieces, merge, k = _pieces_and_merges(samples, grid, options, n_parts, rng, occupancy,
+                                              read.given_normals)
         tree_nodes = _part_tree(merge, int(pieces.max()) + 1, k, max_depth)
     with stage("labels of every point"):
         result = _label_points(points, normals, samples, pieces, merge, tree_nodes, boundary, near,
                                options.reassign_margin)
     params = {**asdict(options), "n_parts": n_parts, "boundary": boundary, "n_auto": int(merge.n_auto),
               "grid_ambiguity": float(grid.ambiguity), "occupancy": occupancy,
-              "isolated_points": int(stray.sum())}
+              "isolated_points": read.isolated, "read_points": len(points)}
     result = Decomposition(labels=result.labels, tree=result.tree, membership=result.membership,
                            boundary_mask=result.boundary_mask, base_indices=result.base_indices,
                            patch=result.patch, normals=result.normals, params=params)
@@ -216,10 +221,11 @@ def run(points: np.ndarray, normals: np.ndarray | None, options: ConvexityOption
 
 
 def _occupancy(points: np.ndarray, normals: np.ndarray, viewpoint: np.ndarray | None,
-               options: ConvexityOptions, rng: np.random.Generator,
-               distances: np.ndarray | None = None) -> tuple[OccupancyGrid, np.ndarray, str]:
+               options: ConvexityOptions, rng: np.random.Generator, distances: np.ndarray | None = None, *,
+               closed_only: bool = False) -> tuple[OccupancyGrid, np.ndarray, str] | None:
     """The occupancy grid, the normals to use with it, and how it was made (``distances``: the
     points' sorted distances to their nearest points, for the winding-number or carved grid).
+    ``closed_only``: the winding-number grid when it is closed without a leak, else None.
 
     Points on a plane are a plate (:func:`.carving.plate_grid`), their normals turned to one side.
     A single view from a given viewpoint (almost no point hidden from it) is carved along its
@@ -229,6 +235,8 @@ def _occupancy(points: np.ndarray, normals: np.ndarray, viewpoint: np.ndarray | 
     estimated one when it is a single view.
     """
     if flat_rank(points) == 2:
+        if closed_only:
+            return None
         log.debug("convexity: the points lie on a plane: a plate of no thickness")
         grid = plate_grid(points, resolution=options.resolution)
         side = plane_normal(points)
@@ -239,14 +247,15 @@ def _occupancy(points: np.ndarray, normals: np.ndarray, viewpoint: np.ndarray | 
         viewpoint = None
     hidden = 1.0
     if viewpoint is not None:
-        views = np.unique(viewpoint, axis=0)
-        hidden = hidden_from(points, views[0]) if len(views) == 1 else 1.0
+        hidden = _hidden_given(points, viewpoint)
         single, source = viewpoint, f"{_CARVED} the given viewpoint"
     if viewpoint is None or hidden > _MAX_HIDDEN:
-        grid = _occupancy_grid(points, normals, resolution=options.resolution, rng=rng, decide_open=False,
-                               distances=distances)
-        if grid.closed:
+        grid = _occupancy_grid(points, normals, resolution=options.resolution, rng=rng,
+                               decide_leaks="never" if closed_only else "closed", distances=distances)
+        if grid.closed and not (closed_only and grid.leaking):
             return grid, normals, "winding number"
+    if closed_only:
+        return None
     if viewpoint is None:
         estimate, hidden = estimate_viewpoint(points)
         single, source = np.broadcast_to(estimate, points.shape), f"{_CARVED} an estimated viewpoint"
@@ -267,10 +276,59 @@ def _occupancy(points: np.ndarray, normals: np.ndarray, viewpoint: np.ndarray | 
     return grid, orient_towards(points, normals, viewpoint), f"{_CARVED} the given viewpoints"
 
 
+def _hidden_given(points: np.ndarray, viewpoint: np.ndarray) -> float:
+    """Share of the points (n, 3) hidden from their viewpoint (n, 3) when it is one, else 1."""
+    return hidden_from(points, viewpoint[0]) if (viewpoint == viewpoint[0]).all() else 1.0
+
+
+def _one_view(points: np.ndarray, viewpoint: np.ndarray | None) -> bool:
+    """Whether the points (n, 3) are a single view from their given viewpoint (n, 3), as :func:`_occupancy`
+    tells (then carved along its rays)."""
+    return (viewpoint is not None and not _behind(points, viewpoint)
+            and _hidden_given(points, viewpoint) <= _MAX_HIDDEN)
+
+
 def _behind(points: np.ndarray, viewpoint: np.ndarray) -> bool:
     """Whether some point lies behind its viewpoint, looking from each viewpoint at the cloud's centre."""
     forward = points.mean(axis=0) - viewpoint
     return bool((np.einsum("ij,ij->i", points - viewpoint, forward) <= 0).any())
+
+
+@dataclass(frozen=True)
+class _Reading:
+    """The points the method reads: a random subset of a larger cloud, without its isolated points."""
+
+    keep: np.ndarray | None  # (m,) int64 indices into the cloud, or None: every point
+    points: np.ndarray  # (m, 3)
+    normals: np.ndarray  # (m, 3): given, or estimated (PCA, oriented) when none were
+    given_normals: bool
+    viewpoint: np.ndarray | None  # (m, 3)
+    near: _Neighbours  # of ``points``
+    isolated: int  # points left out as isolated
+
+    @classmethod
+    def of(cls, points: np.ndarray, normals: np.ndarray | None, viewpoint: np.ndarray | None,
+           keep: np.ndarray | None, stage: Callable[[str], Any]) -> _Reading:
+        """The cloud's points (n, 3) ``keep`` (m,) (None: all) without their isolated points."""
+        work = points if keep is None else points[keep]
+        near = _Neighbours.of(work)
+        stray = _isolated_points(work, tree=near.tree, distances=near.distances)
+        if len(stray) - stray.sum() < MIN_POINTS:
+            stray[:] = False
+        if stray.any():  # stray returns would be farthest-point samples, and carve rays through the object
+            keep = np.flatnonzero(~stray) if keep is None else keep[~stray]
+            near = near.without(work, stray)
+            log.debug("convexity: %d isolated points left out, labelled by their nearest point",
+                      int(stray.sum()))
+        given = normals is not None
+        if keep is not None:
+            work, normals = points[keep], None if normals is None else normals[keep]
+            viewpoint = None if viewpoint is None else viewpoint[keep]
+        if normals is None:  # none given: estimated where they are read (the subset), the others carried
+            with stage("estimating normals"):
+                query = None if keep is not None else (near.distances, near.indices)
+                normals = _estimate_normals(points, at=keep, query=query)
+        return cls(keep, work, normals, given, viewpoint, near, int(stray.sum()))
 
 
 @dataclass(frozen=True)

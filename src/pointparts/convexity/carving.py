@@ -244,6 +244,8 @@ def hidden_from(points: np.ndarray, viewpoint: np.ndarray) -> float:
 
 def _distinct_views(viewpoints: np.ndarray, rng: np.random.Generator) -> np.ndarray:
     """The distinct viewpoints of an (n, 3) array, clustered to at most 16."""
+    if (viewpoints == viewpoints[0]).all():  # one view: np.unique's answer without its sort of rows
+        return np.round(viewpoints[:1], 9)
     distinct = np.unique(np.round(viewpoints, 9), axis=0)
     if len(distinct) <= _MAX_VIEWS:
         return distinct

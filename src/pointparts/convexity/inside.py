@@ -220,6 +220,9 @@ class OccupancyGrid:
         just off the surface is near 0 on one side (a closed surface).
     ambiguity : float
         Fraction of the free cells tested whose winding number was neither near 0 nor near 1.
+    leaking : int
+        Cells of the free regions whose tests disagree (a hole in the surface between inside and
+        outside), decided cell by cell or, where the caller asked, left free.
     """
 
     origin: np.ndarray
@@ -228,6 +231,7 @@ class OccupancyGrid:
     shell: np.ndarray
     closed: bool
     ambiguity: float
+    leaking: int = 0
 
     @cached_property
     def clearance(self) -> np.ndarray:
@@ -370,13 +374,15 @@ def occupancy_grid(points: np.ndarray, normals: np.ndarray, *, resolution: int =
 def _occupancy_grid(points: np.ndarray, normals: np.ndarray, *, resolution: int = 128,
                     spacing_factor: float = 1.0, shell_width: int = 1, hole_factor: float = 2.0,
                     samples_per_region: int = 48, max_winding_points: int = 20_000,
-                    rng: np.random.Generator, decide_open: bool = True,
+                    rng: np.random.Generator, decide_leaks: str = "always",
                     distances: np.ndarray | None = None) -> OccupancyGrid:
     """:func:`occupancy_grid` of valid arrays (the pipeline's entry: no checks, no copies).
 
-    With ``decide_open=False`` a grid found not closed leaves its leaking regions free instead
-    of deciding them cell by cell (the pipeline then carves the cloud or gives up, and reads
-    only ``closed`` and ``ambiguity``): the same grid whenever it is closed, the same random stream.
+    ``decide_leaks``: "always", a leaking free region is decided cell by cell; "closed", only
+    when the grid is closed (an open one is carved or given up, and only its ``closed`` and
+    ``ambiguity`` are read); "never", leaking regions are left free and counted in
+    ``leaking`` (a sparser subset's trial, dropped when it leaks). The same random stream, and
+    the same grid wherever the cells are decided.
     ``distances`` (n, >= 13), each point's sorted distances to its nearest points, itself first:
     a query already made, reused.
     """
@@ -435,14 +441,14 @@ def _occupancy_grid(points: np.ndarray, normals: np.ndarray, *, resolution: int 
             leaking.append(members)
             log.debug("free region %d of %d cells leaks (%.0f%% inside): decided cell by cell",
                       region, len(members), 100 * share)
-    if leaking and (closed or decide_open):
-        members = np.concatenate(leaking)
+    members = np.concatenate(leaking) if leaking else np.zeros(0, dtype=np.int64)
+    if leaking and (decide_leaks == "always" or (decide_leaks == "closed" and closed)):
         occupied.ravel()[members] = _decide_cells(w_points, w_normals, areas, members, shape, origin, cell)
     inside_cells = int((occupied & ~shell).sum())
     log.debug("occupancy grid %s, cell %.4g, %d free regions, ambiguity %.3f, openness %.3f, %d inside cells",
               shape, cell, n_regions, ambiguity, openness, inside_cells)
     return OccupancyGrid(origin=origin, cell=cell, occupied=occupied, shell=shell, closed=closed,
-                         ambiguity=float(ambiguity))
+                         ambiguity=float(ambiguity), leaking=len(members))
 
 
 def _shell_grid(points: np.ndarray, spacing: float, mean_area: float, *, resolution: int,
