@@ -9,12 +9,14 @@ from scipy.spatial import cKDTree
 
 from pointparts import ConvexityOptions, datasets, decompose
 from pointparts.convexity import carving
+from pointparts.convexity._pipeline import _Neighbours
 from pointparts.convexity.carving import (
     assign_viewpoints,
     carved_grid,
     estimate_viewpoint,
     hidden_from,
     per_point_viewpoints,
+    plate_grid,
 )
 from pointparts.convexity.visibility import visibility_matrix
 from pointparts.errors import InvalidInputError
@@ -141,6 +143,18 @@ def test_a_single_view_is_read_on_max_points_as_without_the_closed_trial(scanned
     assert runs[0].params["read_points"] == runs[1].params["read_points"] == 4000
     assert runs[0].params["occupancy"] == "carved from the given viewpoint"
     assert np.array_equal(runs[0].labels, runs[1].labels)
+
+
+def test_a_plate_from_the_pipelines_neighbour_query_is_the_plate_of_its_own_query():
+    """The pipeline hands its 65-neighbour distances to the plate: the same grid as a fresh query."""
+    rng = np.random.default_rng(3)
+    points = np.column_stack([rng.uniform(-1, 1, (3000, 2)) * [1.0, 0.4], np.zeros(3000)]) @ [
+        [0.8, 0.6, 0.0], [-0.6, 0.8, 0.0], [0.0, 0.0, 1.0]]
+    fresh = plate_grid(points, resolution=48)
+    reused = carving._plate_grid(points, _Neighbours.of(points).distances, resolution=48)
+    assert np.array_equal(fresh.origin, reused.origin) and fresh.cell == reused.cell
+    assert np.array_equal(fresh.shell, reused.shell) and np.array_equal(fresh.occupied, reused.occupied)
+    assert fresh.shell.sum() > 0 and np.array_equal(fresh.occupied, fresh.shell)
 
 
 def test_viewpoints_of_a_merged_cloud_are_assigned_and_checked():

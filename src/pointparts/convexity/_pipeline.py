@@ -36,11 +36,12 @@ from ..sampling import random_subset
 from ._options import ConvexityOptions
 from .carving import (
     _carved_grid,
+    _plate_grid,
+    _sorted_distances,
     estimate_viewpoint,
     hidden_from,
     orient_towards,
     per_point_viewpoints,
-    plate_grid,
 )
 from .inside import OccupancyGrid, _occupancy_grid
 from .merge import (
@@ -238,7 +239,8 @@ def _occupancy(points: np.ndarray, normals: np.ndarray, viewpoint: np.ndarray | 
         if closed_only:
             return None
         log.debug("convexity: the points lie on a plane: a plate of no thickness")
-        grid = plate_grid(points, resolution=options.resolution)
+        grid = _plate_grid(points, distances if distances is not None else _sorted_distances(points),
+                           resolution=options.resolution)
         side = plane_normal(points)
         return grid, normals * np.where(normals @ side < 0, -1.0, 1.0)[:, None], _PLATE
     if viewpoint is not None and _behind(points, viewpoint):

@@ -27,7 +27,7 @@ from scipy import ndimage
 from scipy.cluster.vq import kmeans2
 from scipy.spatial import cKDTree
 
-from .._validation import check_int, check_points
+from .._validation import check_int, check_points, query_threads
 from ..errors import InvalidInputError
 from ..sampling import random_subset
 from .inside import _AREA_NEIGHBOURS, OccupancyGrid, _areas_from_distances, _shell_grid
@@ -323,7 +323,8 @@ def _free_cells(images: list[_DepthImage], origin: np.ndarray, cell: float, shap
 
 def _sorted_distances(points: np.ndarray) -> np.ndarray:
     """(n, 13) each point's sorted distances to its 12 nearest points (or n - 1), itself first."""
-    return cKDTree(points).query(points, k=min(_AREA_NEIGHBOURS, len(points) - 1) + 1)[0]
+    k = min(_AREA_NEIGHBOURS, len(points) - 1) + 1
+    return cKDTree(points).query(points, k=k, workers=query_threads())[0]
 
 
 def _surface_shell(points: np.ndarray, distances: np.ndarray, *, resolution: int, spacing_factor: float,
@@ -365,8 +366,16 @@ def plate_grid(points: np.ndarray, *, resolution: int = 128, spacing_factor: flo
     [True, False, False]
     """
     points = check_points(points, min_points=4)
-    origin, cell, shell = _surface_shell(points, _sorted_distances(points),
-                                         resolution=check_int(resolution, name="resolution", minimum=4),
+    resolution = check_int(resolution, name="resolution", minimum=4)
+    return _plate_grid(points, _sorted_distances(points), resolution=resolution,
+                       spacing_factor=spacing_factor, shell_width=shell_width, hole_factor=hole_factor)
+
+
+def _plate_grid(points: np.ndarray, distances: np.ndarray, *, resolution: int = 128,
+                spacing_factor: float = 1.0, shell_width: int = 1, hole_factor: float = 2.0) -> OccupancyGrid:
+    """:func:`plate_grid` of valid points (n, 3) and ``distances`` (n, >= 13), each point's sorted
+    distances to its nearest points, itself first (the pipeline's entry: its query reused)."""
+    origin, cell, shell = _surface_shell(points, distances, resolution=resolution,
                                          spacing_factor=spacing_factor, shell_width=shell_width,
                                          hole_factor=hole_factor)
     return OccupancyGrid(origin=origin, cell=cell, occupied=shell.copy(), shell=shell, closed=True,
