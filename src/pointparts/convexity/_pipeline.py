@@ -202,6 +202,9 @@ def run(points: np.ndarray, normals: np.ndarray | None, options: ConvexityOption
             found = _occupancy(read.points, read.normals, read.viewpoint, options, rng, read.near.distances)
     grid, normals, occupancy = found
     points, near, keep = read.points, read.near, read.keep
+    if keep is not None:
+        log.debug("convexity: %d of the %d points read, the others labelled by their nearest", len(points),
+                  len(all_points))
     with stage("lines of sight"):
         samples = _Samples.build(points, normals, grid, options)
     with stage("pieces and merges"):
