@@ -211,7 +211,7 @@ def run(points: np.ndarray, normals: np.ndarray | None, options: ConvexityOption
         pieces, merge, k = _pieces_and_merges(samples, grid, options, n_parts, rng, occupancy,
                                               read.given_normals)
         tree_nodes = _part_tree(merge, int(pieces.max()) + 1, k, max_depth)
-    with stage("labels of every point"):
+    with stage("labels of the points read"):
         result = _label_points(points, normals, samples, pieces, merge, tree_nodes, boundary, near,
                                options.reassign_margin)
     params = {**asdict(options), "n_parts": n_parts, "boundary": boundary, "n_auto": int(merge.n_auto),
@@ -220,8 +220,10 @@ def run(points: np.ndarray, normals: np.ndarray | None, options: ConvexityOption
     result = Decomposition(labels=result.labels, tree=result.tree, membership=result.membership,
                            boundary_mask=result.boundary_mask, base_indices=result.base_indices,
                            patch=result.patch, normals=result.normals, params=params)
-    return result if keep is None else result.carried_to(all_points, all_normals, keep,
-                                                         nearest=near.nearest(all_points, keep))
+    if keep is None:
+        return result
+    with stage("labels of the points not read"):
+        return result.carried_to(all_points, all_normals, keep, nearest=near.nearest(all_points, keep))
 
 
 def _occupancy(points: np.ndarray, normals: np.ndarray, viewpoint: np.ndarray | None,
@@ -315,16 +317,17 @@ class _Reading:
     def of(cls, points: np.ndarray, normals: np.ndarray | None, viewpoint: np.ndarray | None,
            keep: np.ndarray | None, stage: Callable[[str], Any]) -> _Reading:
         """The cloud's points (n, 3) ``keep`` (m,) (None: all) without their isolated points."""
-        work = points if keep is None else points[keep]
-        near = _Neighbours.of(work)
-        stray = _isolated_points(work, tree=near.tree, distances=near.distances)
-        if len(stray) - stray.sum() < MIN_POINTS:
-            stray[:] = False
-        if stray.any():  # stray returns would be farthest-point samples, and carve rays through the object
-            keep = np.flatnonzero(~stray) if keep is None else keep[~stray]
-            near = near.without(work, stray)
-            log.debug("convexity: %d isolated points left out, labelled by their nearest point",
-                      int(stray.sum()))
+        with stage("neighbours"):
+            work = points if keep is None else points[keep]
+            near = _Neighbours.of(work)
+            stray = _isolated_points(work, tree=near.tree, distances=near.distances)
+            if len(stray) - stray.sum() < MIN_POINTS:
+                stray[:] = False
+            if stray.any():  # stray returns would be farthest-point samples, and carve rays through it
+                keep = np.flatnonzero(~stray) if keep is None else keep[~stray]
+                near = near.without(work, stray)
+                log.debug("convexity: %d isolated points left out, labelled by their nearest point",
+                          int(stray.sum()))
         given = normals is not None
         if keep is not None:
             work, normals = points[keep], None if normals is None else normals[keep]
