@@ -5,9 +5,11 @@
 For every model: one scan (or, with ``--closed``, one area sample) of 20K points at seed 0,
 decomposed with ``random_state`` 0 and 1 (seed-to-seed); and the same viewpoint (sample seed)
 at 10K and 50K points, the 50K labels carried to the 10K points by their nearest 50K point
-(density). ``--resample`` adds a second 20K-point sample of the same surface (sampling seed
-1, the same viewpoint), its labels carried to the first sample's points in the same way: how
-much of the density figure a new sample at the same density already gives. Prints per model
+(density), and, from the same runs, which density differs: 10K against the seed-0 20K run,
+and that run against 50K, each carried to the sparser points. ``--resample`` adds a second
+20K-point sample of the same surface (sampling seed 1, the same viewpoint), its labels carried
+to the first sample's points in the same way: how much of the density figure a new sample at
+the same density already gives. Prints per model
 and the means.
 """
 
@@ -49,7 +51,7 @@ def main() -> None:
     parser.add_argument("--ids", nargs="+", default=None)
     parser.add_argument("--resample", action="store_true", help="also compare two samples of 20K points")
     args = parser.parse_args()
-    seeds, densities, resampled = [], [], []
+    seeds, densities, low, high, resampled = [], [], [], [], []
     for model in find_models(args.data, ids=args.ids):
         vertices, faces = read_off(model.mesh)
         p, n, vp = _cloud(vertices, faces, 20000, args.closed)
@@ -61,7 +63,10 @@ def main() -> None:
         small = decompose(p10, n10, vp10, n_jobs=1).labels
         large = decompose(p50, n50, vp50, n_jobs=1).labels
         densities.append(rand_index_error(small, _carried(p50, large, p10)))
-        line = f"model {model.id}: seed 0 vs 1 {seeds[-1]:.3f}, 10K vs 50K {densities[-1]:.3f}"
+        low.append(rand_index_error(small, _carried(p, a, p10)))
+        high.append(rand_index_error(a, _carried(p50, large, p)))
+        line = (f"model {model.id}: seed 0 vs 1 {seeds[-1]:.3f}, 10K vs 50K {densities[-1]:.3f} "
+                f"(10K vs 20K {low[-1]:.3f}, 20K vs 50K {high[-1]:.3f})")
         if args.resample:
             q, m, vq = _cloud(vertices, faces, 20000, args.closed, sample_seed=1)
             other = decompose(q, m, vq, n_jobs=1).labels
@@ -69,7 +74,8 @@ def main() -> None:
             line += f", resampled {resampled[-1]:.3f}"
         print(line, flush=True)
     summary = (f"mean over {len(seeds)} models: seed-to-seed {np.mean(seeds):.3f}, "
-               f"10K vs 50K {np.mean(densities):.3f}")
+               f"10K vs 50K {np.mean(densities):.3f} (10K vs 20K {np.mean(low):.3f}, "
+               f"20K vs 50K {np.mean(high):.3f})")
     if args.resample:
         summary += f", resampled 20K {np.mean(resampled):.3f}"
     print(summary)
