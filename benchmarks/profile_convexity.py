@@ -48,7 +48,7 @@ STAGES = [  # (row, function names that do it: the first one found is used)
     ("medoid of the runs", ("_medoid",), ""),
     ("labels of every point", ("_label_points",), "minus cut"),
     ("boundary cut", ("_cut_boundaries",), ""),
-    ("expansion to every point", ("carried_to",), ""),
+    ("expansion to every point", ("carried_to",), "plus nearest"),  # the nearest read point of the others
 ]
 
 
@@ -95,6 +95,8 @@ def stage_times(cum: dict[str, float]) -> dict[str, float]:
             value += cum.get("_edge_distances", cum.get("edge_distances", 0.0))
         elif adjust == "minus cut":
             value -= cum.get("_cut_boundaries", 0.0)
+        elif adjust == "plus nearest":
+            value += cum.get("nearest", 0.0)
         out[row] = value
     return out
 
