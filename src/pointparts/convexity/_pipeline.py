@@ -37,7 +37,6 @@ from ._options import ConvexityOptions
 from .carving import (
     _carved_grid,
     _plate_grid,
-    _sorted_distances,
     estimate_viewpoint,
     hidden_from,
     orient_towards,
@@ -244,8 +243,7 @@ def _occupancy(points: np.ndarray, normals: np.ndarray, viewpoint: np.ndarray | 
         if closed_only:
             return None
         log.debug("convexity: the points lie on a plane: a plate of no thickness")
-        grid = _plate_grid(points, distances if distances is not None else _sorted_distances(points),
-                           resolution=options.resolution)
+        grid = _plate_grid(points, distances, resolution=options.resolution)
         side = plane_normal(points)
         return grid, normals * np.where(normals @ side < 0, -1.0, 1.0)[:, None], _PLATE
     if viewpoint is not None and _behind(points, viewpoint):

@@ -367,14 +367,18 @@ def plate_grid(points: np.ndarray, *, resolution: int = 128, spacing_factor: flo
     """
     points = check_points(points, min_points=4)
     resolution = check_int(resolution, name="resolution", minimum=4)
-    return _plate_grid(points, _sorted_distances(points), resolution=resolution,
-                       spacing_factor=spacing_factor, shell_width=shell_width, hole_factor=hole_factor)
+    return _plate_grid(points, resolution=resolution, spacing_factor=spacing_factor,
+                       shell_width=shell_width, hole_factor=hole_factor)
 
 
-def _plate_grid(points: np.ndarray, distances: np.ndarray, *, resolution: int = 128,
+def _plate_grid(points: np.ndarray, distances: np.ndarray | None = None, *, resolution: int = 128,
                 spacing_factor: float = 1.0, shell_width: int = 1, hole_factor: float = 2.0) -> OccupancyGrid:
-    """:func:`plate_grid` of valid points (n, 3) and ``distances`` (n, >= 13), each point's sorted
-    distances to its nearest points, itself first (the pipeline's entry: its query reused)."""
+    """:func:`plate_grid` of valid points (n, 3) (the pipeline's entry, as :func:`_carved_grid`).
+
+    ``distances`` (n, >= 13), each point's sorted distances to its nearest points, itself first:
+    a query already made, reused.
+    """
+    distances = _sorted_distances(points) if distances is None else distances
     origin, cell, shell = _surface_shell(points, distances, resolution=resolution,
                                          spacing_factor=spacing_factor, shell_width=shell_width,
                                          hole_factor=hole_factor)
