@@ -439,16 +439,16 @@ def _occupancy_grid(points: np.ndarray, normals: np.ndarray, *, resolution: int 
             occupied.ravel()[members] = True
         elif share > 0.01:
             leaking.append(members)
-            log.debug("free region %d of %d cells leaks (%.0f%% inside): decided cell by cell",
-                      region, len(members), 100 * share)
-    members = np.concatenate(leaking) if leaking else np.zeros(0, dtype=np.int64)
+            log.debug("free region %d of %d cells leaks (%.0f%% inside)", region, len(members), 100 * share)
     if leaking and (decide_leaks == "always" or (decide_leaks == "closed" and closed)):
+        members = np.concatenate(leaking)
         occupied.ravel()[members] = _decide_cells(w_points, w_normals, areas, members, shape, origin, cell)
+        log.debug("the %d cells of the leaking regions decided one by one", len(members))
     inside_cells = int((occupied & ~shell).sum())
     log.debug("occupancy grid %s, cell %.4g, %d free regions, ambiguity %.3f, openness %.3f, %d inside cells",
               shape, cell, n_regions, ambiguity, openness, inside_cells)
     return OccupancyGrid(origin=origin, cell=cell, occupied=occupied, shell=shell, closed=closed,
-                         ambiguity=float(ambiguity), leaking=len(members))
+                         ambiguity=float(ambiguity), leaking=sum(len(m) for m in leaking))
 
 
 def _shell_grid(points: np.ndarray, spacing: float, mean_area: float, *, resolution: int,
