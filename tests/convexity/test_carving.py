@@ -21,7 +21,7 @@ from pointparts.convexity.carving import (
 from pointparts.convexity.visibility import visibility_matrix
 from pointparts.errors import InvalidInputError
 from pointparts.evaluation import rand_index_error
-from pointparts.evaluation.scan import scan_mesh
+from pointparts.evaluation.scan import ScanSettings, scan_mesh
 
 
 def one_side(shape: datasets.SyntheticShape, direction, *, distance: float = 2.5):
@@ -205,3 +205,28 @@ def test_a_cup_seen_into_its_bowl_is_not_cut_into_tiles():
     assert kept.n_parts <= 6 and tiles.n_parts >= 2 * kept.n_parts
     whole = np.zeros(len(shot.points), dtype=int)
     assert rand_index_error(kept.labels, whole) < rand_index_error(tiles.labels, whole) - 0.1
+
+
+@pytest.mark.parametrize("noise", [0.0, 0.005])
+def test_a_shoulder_whose_riser_the_view_hides_cuts_the_shaft(noise):
+    """A shaft of radius 1 on one of 0.9, seen from above its shoulder: the riser is not scanned.
+
+    The two cylinders' surfaces have parallel normals and no point lies on the riser between
+    them, so neither the samples' normals nor the kinks see a crease there, and the shaft is one
+    part. The chords over the hidden riser leave the samples' tangent plane (``min_step``): the
+    shaft splits at its shoulder, also under depth noise of 0.5 % of the diagonal.
+    """
+    profile = np.array([[0, 0], [0.9, 0], [0.9, 1], [1, 1], [1, 2], [0, 2]])
+    shaft = trimesh.creation.revolve(profile, sections=64)
+    viewpoint = np.array([0.0, -7.0, 3.5])
+    shot = scan_mesh(shaft.vertices, shaft.faces, 12000, viewpoint=viewpoint, random_state=0,
+                     settings=ScanSettings(noise=noise))
+    face_normals = shaft.face_normals[shot.face_index]
+    assert not (face_normals[:, 2] < -0.9).any()  # the riser faces down: hidden
+    upper = shaft.triangles_center[shot.face_index][:, 2] > 1.0
+    cut = decompose(shot.points, shot.normals, viewpoint=viewpoint, random_state=0)
+    whole = decompose(shot.points, shot.normals, viewpoint=viewpoint, random_state=0,
+                      method=ConvexityOptions(min_step=None))
+    assert cut.params["occupancy"].startswith("carved from")
+    assert whole.n_parts == 1
+    assert cut.n_parts == 2 and rand_index_error(cut.labels, upper.astype(int)) < 0.01

@@ -7,7 +7,7 @@ import pytest
 from scipy.sparse import csr_array
 
 from pointparts.errors import InvalidInputError
-from pointparts.graph.distance import _chord_kinks, _edge_distances, edge_distances, is_concave
+from pointparts.graph.distance import _chord_kinks, _chord_steps, _edge_distances, edge_distances, is_concave
 from pointparts.graph.neighborhood import knn_graph
 
 RULES = ("either", "sum")
@@ -269,6 +269,49 @@ def test_a_kink_makes_the_edge_concave_and_lengthens_it():
     assert plain.angular[0, 1] == 0.0 and not plain.concave[0, 1]
     assert kinked.angular[0, 1] == 1.0 and kinked.concave[0, 1]
     assert kinked.weights[0, 1] == pytest.approx(0.5 + 0.5)  # both terms at their mean
+
+
+def test_chord_steps_are_the_sine_of_a_chords_tilt_out_of_its_ends_tangent_plane():
+    """A shoulder whose riser was not seen: parallel normals, the chord dropping 0.3 over 0.4 (sine 0.6).
+
+    Flat edges and chords tilted less than the floor count 0, and so does a chord across a thin
+    wall, whose two normals are opposite (the two sides of one wall are no step).
+    """
+    points = np.array([[0.0, 0, 0], [0.4, 0, 0], [0.8, 0, -0.3], [0.8, 0, -0.31], [1.2, 0, -0.4]])
+    up = [0.0, 0, 1]
+    normals = np.array([up, up, up, [0.0, 0, -1], up])
+    graph = edge_graph(5, [(0, 1), (1, 2), (2, 3), (2, 4), (1, 0), (2, 1)])
+    steps = _chord_steps(graph, points, normals, points, floor=0.5).toarray()
+    assert steps[1, 2] == pytest.approx(0.6) and steps[2, 1] == pytest.approx(0.6)
+    assert steps[0, 1] == 0.0  # along the flat run
+    assert steps[2, 3] == 0.0  # through a wall 0.01 thick: opposite normals
+    tilt = 0.1 / np.hypot(0.4, 0.1)  # 0.243
+    assert steps[2, 4] == 0.0
+    assert _chord_steps(graph, points, normals, points, floor=0.2)[2, 4] == pytest.approx(tilt)
+
+
+def test_chord_steps_read_the_offset_between_the_samples_centres():
+    """A sample lifted 0.3 off a plane by depth noise, its centre (the mean of its neighbours) on it.
+
+    Read between the samples, the chord of 0.5 leaves the plane by a sine of 0.6; between the
+    centres there is no offset, so no step. A true step keeps its offset between the centres.
+    """
+    samples = np.array([[0.0, 0, 0], [0.4, 0, 0.3]])
+    normals = np.tile([0.0, 0, 1], (2, 1))
+    graph = edge_graph(2, [(0, 1), (1, 0)])
+    assert _chord_steps(graph, samples, normals, samples)[0, 1] == pytest.approx(0.6)
+    on_plane = samples * [1.0, 1.0, 0.0]
+    assert _chord_steps(graph, samples, normals, on_plane)[0, 1] == 0.0
+    assert _chord_steps(graph, on_plane, normals, samples)[0, 1] == pytest.approx(0.3 / 0.4)
+
+
+def test_a_step_makes_its_edge_a_concave_kink_of_that_size():
+    """The pipeline hands the steps to the edge distances as kinks: angular term 0.6, concave."""
+    points = np.array([[0.0, 0, 0], [0.4, 0, -0.3]])
+    normals = np.array([[0.0, 0, 1], [0.0, 0, 1]])
+    graph = edge_graph(2, [(0, 1), (1, 0)])
+    edges = _edge_distances(graph, points, normals, kinks=_chord_steps(graph, points, normals, points))
+    assert edges.angular[0, 1] == pytest.approx(0.6) and edges.concave[0, 1]
 
 
 def test_chord_kinks_ignore_a_convex_edge_under_depth_noise():

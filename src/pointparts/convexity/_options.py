@@ -80,6 +80,11 @@ class ConvexityOptions(MethodOptions):
                                     "smallest concave kink between neighbouring points that creases the "
                                     "samples' graph (a step narrower than their spacing); none: the "
                                     "samples' own normals only")
+    min_step: float | None = option(
+        0.5, Interval(float, 0.0, 1.0, allow_none=True),
+        "on a scan carved from its viewpoints, a sample edge whose chord leaves its two ends' tangent plane "
+        "by this sine of a tilt (their normals within about 25 degrees) creases the samples' graph: a step "
+        "whose riser the view hid (a shaft's shoulder seen from its larger side); none: never")
     split_order: str = option("size", OneOf(("score", "size")),
                               "with more parts than the merge criterion gives, undo first the merges "
                               "made last, or those joining the smallest pair of clusters; with fewer, "

@@ -27,7 +27,7 @@ from .._validation import (
 )
 from ..errors import NotClosedError, PointpartsWarning
 from ..graph.boundary import _cut_band, fuzzy_band
-from ..graph.distance import _angular_distances, _chord_kinks, _edge_distances
+from ..graph.distance import _angular_distances, _chord_kinks, _chord_steps, _edge_distances
 from ..graph.geodesic import geodesic_distances
 from ..graph.neighborhood import _isolated_points, _knn_graph, symmetrize
 from ..normals import _estimate_normals
@@ -69,6 +69,12 @@ log = logging.getLogger(__name__)
 
 _GRAPH_NEIGHBOURS = 8
 """Neighbours per sample, and per point, in the graphs the method builds."""
+
+_STEP_SAMPLES = 3.2
+"""A sample's centre for its steps is the mean of this many samples' worth of its nearest points (64
+at 20 points a sample, at most the 64 of the neighbour query): depth noise of 0.5 % of the diagonal
+made hundreds of a scan's sample edges steps when the samples themselves were read, none or two
+when their centres are."""
 
 _BAND_NEIGHBOURS = 64
 """Neighbours per point that decide whether it lies on a boundary between parts: about 4.5 point
@@ -205,7 +211,8 @@ def run(points: np.ndarray, normals: np.ndarray | None, options: ConvexityOption
         log.debug("convexity: %d of the %d points read, the others labelled by their nearest", len(points),
                   len(all_points))
     with stage("lines of sight"):
-        samples = _Samples.build(points, normals, grid, options)
+        samples = _Samples.build(points, normals, grid, options,
+                                 near=near if occupancy.startswith(_CARVED) else None)
     with stage("pieces and merges"):
         pieces, merge, k = _pieces_and_merges(samples, grid, options, n_parts, rng, occupancy,
                                               read.given_normals)
@@ -408,14 +415,23 @@ class _Samples:
     crease: csr_array  # (s, s) angular distance on concave edges
 
     @classmethod
-    def build(cls, points: np.ndarray, normals: np.ndarray, grid: OccupancyGrid,
-              options: ConvexityOptions) -> _Samples:
+    def build(cls, points: np.ndarray, normals: np.ndarray, grid: OccupancyGrid, options: ConvexityOptions,
+              near: _Neighbours | None = None) -> _Samples:
+        """The samples of the points (n, 3) and normals (n, 3). ``near``, the points' neighbours, on a
+        grid carved from viewpoints, whose hidden risers leave steps in the samples' graph
+        (:func:`..graph.distance._chord_steps`, each sample's centre the mean of its nearest points,
+        ``_STEP_SAMPLES`` samples' worth); None: no steps."""
         index = _farthest_point_samples(points, min(options.n_samples, len(points)))
         sp, sn = points[index], normals[index]
         vis = _visibility_matrix(grid, sp)
         graph = symmetrize(_knn_graph(sp, _GRAPH_NEIGHBOURS))
         kinks = None if options.min_kink is None else _chord_kinks(graph, index, points, normals,
                                                                  floor=options.min_kink)
+        if near is not None and options.min_step is not None:
+            k = min(_BAND_NEIGHBOURS, max(1, round(_STEP_SAMPLES * len(points) / len(index))))
+            centres = points[near.indices[index, :k]].mean(axis=1)
+            steps = _chord_steps(graph, sp, sn, centres, floor=options.min_step)
+            kinks = steps if kinks is None else kinks.maximum(steps)
         edges = _edge_distances(graph, sp, sn, delta=options.geodesic_weight, kinks=kinks)
         dist = geodesic_distances(symmetrize(edges.weights))
         crease = symmetrize(csr_array(edges.angular.multiply(edges.concave)))

@@ -237,6 +237,61 @@ def _chord_kinks(graph: csr_array, index: np.ndarray, points: np.ndarray, normal
     return csr_array((kink[edge_pair], (coo.row, coo.col)), shape=graph.shape)
 
 
+_STEP_PARALLEL = 0.9
+"""The normals of a step's two ends agree to this cosine (about 25 degrees): the two sides of a thin
+wall, whose normals are opposite, are crossed along their normal too and are no step."""
+
+
+def _chord_steps(graph: csr_array, points: np.ndarray, normals: np.ndarray, centres: np.ndarray, *,
+                 floor: float = 0.5) -> csr_array:
+    """How far every edge of a graph of samples leaves the tangent plane of its two ends, where it is a step.
+
+    The step of edge (a, b) is ``|(c_b - c_a) · n| / |p_b - p_a|``: the offset between the two
+    samples' centres ``c`` along ``n``, the mean of their unit normals, over the length of the
+    chord between the samples ``p``. It counts where the normals agree (``n_a · n_b`` at least
+    :data:`_STEP_PARALLEL`) and the step is at least ``floor``, else 0. On a smooth surface the
+    chord between neighbouring samples lies nearly in their tangent plane. Across a shoulder seen
+    from its larger side (a shaft's step seen from above) the riser is hidden: the two surfaces it
+    joins have parallel normals and no crease between them, and the chord runs along the normals
+    instead. The centres (the pipeline's: each sample's mean of its nearest points, 64 at 20
+    points a sample) keep depth noise, which moves every point along its own ray, out of the offset.
+
+    Parameters
+    ----------
+    graph : (s, s) csr_array
+        Graph of the samples; its stored entries are the edges.
+    points : (s, 3) float64
+        The samples.
+    normals : (s, 3) float64
+        Unit normals of the samples, oriented alike (two that point apart make no step).
+    centres : (s, 3) float64
+        A point of each sample's tangent plane less noisy than the sample (the sample itself will do).
+    floor : float, default=0.5
+        Smallest step counted (0.5: a chord tilted 30 degrees out of the tangent plane).
+
+    Returns
+    -------
+    (s, s) csr_array
+        The step of every edge of ``graph`` (explicit zeros where there is none).
+
+    Examples
+    --------
+    >>> pts = np.array([[0.0, 0, 0], [1.0, 0, 0], [2.0, 0, -1.0]])  # a flat run, then a drop
+    >>> nrm = np.tile([0.0, 0, 1], (3, 1))
+    >>> g = csr_array(([1.0, 1.0], ([0, 1], [1, 2])), shape=(3, 3))
+    >>> np.round(_chord_steps(g, pts, nrm, pts).toarray(), 3).tolist()
+    [[0.0, 0.0, 0.0], [0.0, 0.0, 0.707], [0.0, 0.0, 0.0]]
+    """
+    coo = csr_array(graph).tocoo()
+    first, second = normals[coo.row], normals[coo.col]
+    mean = first + second
+    mean /= np.maximum(np.linalg.norm(mean, axis=1), 1e-12)[:, None]
+    offset = np.abs(np.einsum("ij,ij->i", centres[coo.col] - centres[coo.row], mean))
+    step = offset / np.maximum(np.linalg.norm(points[coo.col] - points[coo.row], axis=1), 1e-12)
+    counted = (step >= floor) & (np.einsum("ij,ij->i", first, second) >= _STEP_PARALLEL)
+    return csr_array((np.where(counted, step, 0.0), (coo.row, coo.col)), shape=graph.shape)
+
+
 def _angular_distances(points: np.ndarray, normals: np.ndarray, i: np.ndarray, j: np.ndarray, *,
                        eta_convex: float = 0.1, eta_concave: float = 1.0, tol: float | np.ndarray = 0.0,
                        concavity: str = "either") -> tuple[np.ndarray, np.ndarray]:
