@@ -431,6 +431,8 @@ class _Samples:
             k = min(_BAND_NEIGHBOURS, max(1, round(_STEP_SAMPLES * len(points) / len(index))))
             centres = points[near.indices[index, :k]].mean(axis=1)
             steps = _chord_steps(graph, sp, sn, centres, floor=options.min_step)
+            log.debug("convexity: %d of the samples' %d edges step over a riser the view hid",
+                      int(np.count_nonzero(steps.data)) // 2, graph.nnz // 2)
             kinks = steps if kinks is None else kinks.maximum(steps)
         edges = _edge_distances(graph, sp, sn, delta=options.geodesic_weight, kinks=kinks)
         dist = geodesic_distances(symmetrize(edges.weights))
