@@ -36,6 +36,7 @@ from ..sampling import random_subset
 from ._options import ConvexityOptions
 from .carving import (
     _carved_grid,
+    _one_viewpoint,
     _plate_grid,
     estimate_viewpoint,
     hidden_from,
@@ -290,7 +291,7 @@ def _occupancy(points: np.ndarray, normals: np.ndarray, viewpoint: np.ndarray | 
 
 def _hidden_given(points: np.ndarray, viewpoint: np.ndarray) -> float:
     """Share of the points (n, 3) hidden from their viewpoint (n, 3) when it is one, else 1."""
-    return hidden_from(points, viewpoint[0]) if (viewpoint == viewpoint[0]).all() else 1.0
+    return hidden_from(points, viewpoint[0]) if _one_viewpoint(viewpoint) else 1.0
 
 
 def _one_view(points: np.ndarray, viewpoint: np.ndarray | None) -> bool:

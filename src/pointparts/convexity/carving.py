@@ -242,9 +242,14 @@ def hidden_from(points: np.ndarray, viewpoint: np.ndarray) -> float:
     return float(_hidden_mask(subset, viewpoint, float(np.median(nn[:, 1])) or 1e-12).mean())
 
 
+def _one_viewpoint(viewpoints: np.ndarray) -> bool:
+    """Whether every row of the (n, 3) viewpoints is the first: np.unique's one row, without its sort."""
+    return bool((viewpoints == viewpoints[0]).all())
+
+
 def _distinct_views(viewpoints: np.ndarray, rng: np.random.Generator) -> np.ndarray:
     """The distinct viewpoints of an (n, 3) array, clustered to at most 16."""
-    if (viewpoints == viewpoints[0]).all():  # one view: np.unique's answer without its sort of rows
+    if _one_viewpoint(viewpoints):
         return np.round(viewpoints[:1], 9)
     distinct = np.unique(np.round(viewpoints, 9), axis=0)
     if len(distinct) <= _MAX_VIEWS:
