@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import warnings
+
 import numpy as np
 import pytest
 import trimesh
@@ -19,7 +21,7 @@ from pointparts.convexity.carving import (
     plate_grid,
 )
 from pointparts.convexity.visibility import visibility_matrix
-from pointparts.errors import InvalidInputError
+from pointparts.errors import InvalidInputError, PointpartsWarning
 from pointparts.evaluation import rand_index_error
 from pointparts.evaluation.scan import ScanSettings, scan_mesh
 
@@ -143,6 +145,26 @@ def test_a_single_view_is_read_on_max_points_as_without_the_closed_trial(scanned
     assert runs[0].params["read_points"] == runs[1].params["read_points"] == 4000
     assert runs[0].params["occupancy"] == "carved from the given viewpoint"
     assert np.array_equal(runs[0].labels, runs[1].labels)
+
+
+@pytest.mark.parametrize("scan", [False, True], ids=["closed", "one side"])
+def test_a_viewpoint_among_the_points_is_not_used_and_said_once(scan):
+    """A viewpoint with points on every side (a file's default 0, 0, 0 at the cloud's centre): one
+    warning, also when the cloud is first tried on ``max_closed_points`` and, open, read again on
+    more, and the labels of the cloud given no viewpoint."""
+    shape = datasets.dumbbell(6000 if scan else 3000, random_state=2)
+    seen = one_side(shape, [0.0, 1.0, 0.3])[0] if scan else np.ones(len(shape.points), bool)
+    points, normals = shape.points[seen], shape.normals[seen]
+    options = ConvexityOptions(max_closed_points=2000, n_samples=300)
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always")
+        given = decompose(points, normals, points.mean(0), method=options, random_state=0)
+    said = [str(w.message) for w in caught if issubclass(w.category, PointpartsWarning)]
+    assert len(said) == 1 and "points on every side of it" in said[0]
+    none = decompose(points, normals, method=options, random_state=0)
+    assert given.params["occupancy"] == none.params["occupancy"] == (
+        "carved from an estimated viewpoint" if scan else "winding number")
+    assert np.array_equal(given.labels, none.labels)
 
 
 def test_a_plate_from_the_pipelines_neighbour_query_is_the_plate_of_its_own_query():

@@ -176,7 +176,8 @@ def run(points: np.ndarray, normals: np.ndarray | None, options: ConvexityOption
     BLAS runs on one thread (:func:`.._validation.one_blas_thread`).
     ``viewpoint`` (n, 3), the sensor position of every point, or None: a cloud that encloses
     no volume is carved along its sensor rays (:mod:`.carving`), from these viewpoints or
-    from one estimated. A cloud of more than ``max_closed_points`` is read on a random subset of
+    from one estimated (viewpoints with points on every side of them are not used, with a warning).
+    A cloud of more than ``max_closed_points`` is read on a random subset of
     that many when they close it without a leak, else on one of ``max_points`` (or every point).
     ``normals`` None (none given): PCA normals of the points the method reads; every other
     point's normal in the result is its nearest read point's. Isolated points (stray returns
@@ -186,6 +187,10 @@ def run(points: np.ndarray, normals: np.ndarray | None, options: ConvexityOption
     """
     stage = stage or (lambda name: nullcontext())
     all_points, all_normals, found = points, normals, None
+    if viewpoint is not None and _behind(points, viewpoint):
+        warnings.warn("the viewpoint given has points on every side of it (a default of 0, 0, 0 in a file?): "
+                      "not used", PointpartsWarning, stacklevel=3)
+        viewpoint = None
     if options.max_closed_points < min(len(points), options.max_points):
         # A closed cloud is read at the density the method was chosen at; a scan, or a subset
         # these points do not close without a leak, is read as before, with its own draws.
@@ -254,10 +259,6 @@ def _occupancy(points: np.ndarray, normals: np.ndarray, viewpoint: np.ndarray | 
         grid = _plate_grid(points, distances, resolution=options.resolution)
         side = plane_normal(points)
         return grid, normals * np.where(normals @ side < 0, -1.0, 1.0)[:, None], _PLATE
-    if viewpoint is not None and _behind(points, viewpoint):
-        warnings.warn("the viewpoint given has points on every side of it (a default of 0, 0, 0 in a file?): "
-                      "not used", PointpartsWarning, stacklevel=4)
-        viewpoint = None
     hidden = 1.0
     if viewpoint is not None:
         hidden = _hidden_given(points, viewpoint)
@@ -283,8 +284,9 @@ def _occupancy(points: np.ndarray, normals: np.ndarray, viewpoint: np.ndarray | 
                f"normals not oriented) and is not a single view ({hidden:.0%} of the points hidden from "
                f"the best viewpoint found), so convexity is undefined without its viewpoints")
         raise NotClosedError(msg)
-    log.debug("convexity: the cloud encloses no volume; occupancy carved from its %d viewpoints",
-              len(np.unique(viewpoint, axis=0)))
+    if log.isEnabledFor(logging.DEBUG):  # counting the distinct rows sorts them
+        log.debug("convexity: the cloud encloses no volume; occupancy carved from its %d viewpoints",
+                  len(np.unique(viewpoint, axis=0)))
     grid = _carved_grid(points, viewpoint, resolution=options.resolution, rng=rng, distances=distances)
     return grid, orient_towards(points, normals, viewpoint), f"{_CARVED} the given viewpoints"
 
@@ -297,8 +299,7 @@ def _hidden_given(points: np.ndarray, viewpoint: np.ndarray) -> float:
 def _one_view(points: np.ndarray, viewpoint: np.ndarray | None) -> bool:
     """Whether the points (n, 3) are a single view from their given viewpoint (n, 3), as :func:`_occupancy`
     tells (then carved along its rays)."""
-    return (viewpoint is not None and not _behind(points, viewpoint)
-            and _hidden_given(points, viewpoint) <= _MAX_HIDDEN)
+    return viewpoint is not None and _hidden_given(points, viewpoint) <= _MAX_HIDDEN
 
 
 def _behind(points: np.ndarray, viewpoint: np.ndarray) -> bool:
