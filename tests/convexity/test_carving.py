@@ -11,7 +11,7 @@ from scipy.spatial import cKDTree
 
 from pointparts import ConvexityOptions, datasets, decompose
 from pointparts.convexity import carving
-from pointparts.convexity._pipeline import _Neighbours
+from pointparts.convexity._pipeline import _BEHIND_ROWS, _behind, _Neighbours
 from pointparts.convexity.carving import (
     assign_viewpoints,
     carved_grid,
@@ -165,6 +165,17 @@ def test_a_viewpoint_among_the_points_is_not_used_and_said_once(scan):
     assert given.params["occupancy"] == none.params["occupancy"] == (
         "carved from an estimated viewpoint" if scan else "winding number")
     assert np.array_equal(given.labels, none.labels)
+
+
+def test_a_point_behind_its_viewpoint_is_found_in_any_chunk():
+    """``_behind`` reads the cloud in chunks: a point behind the sensor in the last one counts."""
+    rng = np.random.default_rng(5)
+    n = _BEHIND_ROWS + 10
+    points = rng.uniform(-1, 1, (n, 3))
+    views = np.tile([0.0, 0.0, 10.0], (n, 1))
+    assert not _behind(points, views)
+    points[-1] = [0.0, 0.0, 11.0]
+    assert _behind(points, views)
 
 
 def test_a_plate_from_the_pipelines_neighbour_query_is_the_plate_of_its_own_query():

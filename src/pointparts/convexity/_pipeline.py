@@ -77,6 +77,9 @@ at 20 points a sample, at most the 64 of the neighbour query): depth noise of 0.
 made hundreds of a scan's sample edges steps when the samples themselves were read, none or two
 when their centres are."""
 
+_BEHIND_ROWS = 65536
+"""Rows of the cloud and its viewpoints :func:`_behind` reads at a time."""
+
 _BAND_NEIGHBOURS = 64
 """Neighbours per point that decide whether it lies on a boundary between parts: about 4.5 point
 spacings, a sample's cell at 20K points, so the min cut reaches a crease the samples' labels miss
@@ -303,9 +306,15 @@ def _one_view(points: np.ndarray, viewpoint: np.ndarray | None) -> bool:
 
 
 def _behind(points: np.ndarray, viewpoint: np.ndarray) -> bool:
-    """Whether some point lies behind its viewpoint, looking from each viewpoint at the cloud's centre."""
-    forward = points.mean(axis=0) - viewpoint
-    return bool((np.einsum("ij,ij->i", points - viewpoint, forward) <= 0).any())
+    """Whether some point (n, 3) lies behind its viewpoint (n, 3), looking from each viewpoint at the
+    cloud's centre. Read ``_BEHIND_ROWS`` rows at a time: the whole input is checked, and a chunk's
+    differences stay small (at 10M points, whole-array ones took 560 MB and 0.4 s)."""
+    centre = points.mean(axis=0)
+    for start in range(0, len(points), _BEHIND_ROWS):
+        p, v = points[start:start + _BEHIND_ROWS], viewpoint[start:start + _BEHIND_ROWS]
+        if (np.einsum("ij,ij->i", p - v, centre - v) <= 0).any():
+            return True
+    return False
 
 
 @dataclass(frozen=True)
