@@ -303,6 +303,72 @@ def test_a_wide_boundary_skips_the_thickness_test():
         MergeRule(wide_neck=-1.0)
 
 
+def test_a_cut_round_the_whole_girth_merges_below_tau():
+    """Two halves of nine samples that see 70 of their 81 pairs across (0.864, below τ 0.9),
+    gently creased (0.05, between ``crease_free`` and κ) along the nine edges of a 3 × 3 band
+    and the chain's edge: 9 / √9 = 3 edges per square root of a half's samples.
+
+    Equally thick, they merge from ``girth_visibility`` 0.85 when ``girth_width`` is 3, not at
+    3.5, nor at 0.87 visible pairs, nor without the rule; one half 1.5 times as thick as the
+    other stays apart (``girth_ratio`` 1.25, a part thinner than what it grows from), and so
+    does a boundary creased past κ.
+    """
+    two = np.repeat([0, 1], 9)
+    vis = two[:, None] == two[None, :]
+    across = np.zeros((9, 9), bool)
+    across.flat[:70] = True
+    vis[:9, 9:], vis[9:, :9] = across, across.T
+    rows, cols = np.meshgrid([6, 7, 8], [9, 10, 11], indexing="ij")
+    band = csr_array((np.ones(9), (rows.ravel(), cols.ravel())), shape=(18, 18))
+    graph = csr_array(((_chain(18) + band + band.T) > 0).astype(float))
+    cut = csr_array(((band + band.T + csr_array(([1.0, 1.0], ([8, 9], [9, 8])), shape=(18, 18))) > 0)
+                    .astype(float))
+    gentle, sharp = csr_array(0.05 * cut.toarray()), csr_array(0.5 * cut.toarray())
+    even, uneven = np.ones(18), np.repeat([1.5, 1.0], 9)
+    rule = MergeRule(thickness_ratio=2.0, crease_free_ratio=None, girth_visibility=0.85, girth_width=3.0)
+    assert merge_pieces(two, vis, graph, gentle, rule, radius=even).n_auto == 1
+    for other in (replace(rule, girth_width=3.5), replace(rule, girth_visibility=0.87),
+                  replace(rule, girth_visibility=None)):
+        assert merge_pieces(two, vis, graph, gentle, other, radius=even).n_auto == 2
+    assert merge_pieces(two, vis, graph, gentle, rule, radius=uneven).n_auto == 2
+    assert merge_pieces(two, vis, graph, sharp, rule, radius=even).n_auto == 2
+    with pytest.raises(InvalidInputError, match="girth_ratio"):
+        MergeRule(girth_ratio=0.5)
+
+
+def _waisted_body(waist: float, n: int = 8000, seed: int = 0) -> tuple[np.ndarray, np.ndarray]:
+    """A prolate spheroid (half-axes 2, 0.7, 0.7) whose radius narrows by ``waist`` round its middle
+    (a Gaussian of width 0.4): points drawn by area, and their exact normals."""
+    rng = np.random.default_rng(seed)
+    x = np.linspace(-2.0, 2.0, 20001)
+    r = 0.7 * np.sqrt(np.clip(1 - (x / 2.0) ** 2, 0, None)) * (1 - waist * np.exp(-((x / 0.4) ** 2)))
+    dr = np.gradient(r, x)
+    cdf = np.cumsum(r * np.hypot(1.0, dr))
+    xi = np.interp(rng.random(n) * cdf[-1], cdf, x)
+    ri, dri, t = np.interp(xi, x, r), np.interp(xi, x, dr), rng.uniform(0, 2 * np.pi, n)
+    normals = np.stack([-dri, np.cos(t), np.sin(t)], axis=1)
+    normals /= np.linalg.norm(normals, axis=1)[:, None]
+    return np.stack([xi, ri * np.cos(t), ri * np.sin(t)], axis=1), normals
+
+
+@pytest.mark.parametrize("seed", [0, 1])
+def test_a_shallow_waist_round_a_body_is_not_a_cut_and_a_deep_one_is(seed):
+    """A body narrowed by 28.5 % round its middle: its halves are equally thick, meet along the
+    whole waist and see each other less than τ; one part with ``girth_visibility``, two halves
+    without it. Narrowed by 40 %, its halves see each other less than ``girth_visibility``: two."""
+    fast = dict(n_samples=500, resolution=64)
+    points, normals = _waisted_body(0.285, seed=seed)
+    parts = [decompose(points, normals, random_state=seed,
+                       method=ConvexityOptions(**fast, girth_visibility=g))
+             for g in (ConvexityOptions().girth_visibility, None)]
+    assert [p.n_parts for p in parts] == [1, 2]
+    halves = parts[1].labels
+    assert (halves[points[:, 0] < -0.5] == halves[points[:, 0] < -0.5][0]).all()
+    assert (halves[points[:, 0] > 0.5] != halves[points[:, 0] < -0.5][0]).all()
+    points, normals = _waisted_body(0.4, seed=seed)
+    assert decompose(points, normals, random_state=seed, method=ConvexityOptions(**fast)).n_parts == 2
+
+
 def test_merge_stops_at_weak_convexity():
     vis = np.kron(np.eye(2, dtype=bool), np.ones((4, 4), bool))
     tree = merge_pieces(np.repeat([0, 1, 2, 3], 2), vis, _chain(8), csr_array((8, 8)),

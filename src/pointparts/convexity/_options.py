@@ -68,6 +68,18 @@ class ConvexityOptions(MethodOptions):
         "samples' graph per square root of the two parts' geometric mean of samples skips the thickness "
         "test (a thin part meets its parent along a narrow neck); only with normals given (estimated "
         "ones smooth the creases) and not on closed clouds; none: never")
+    girth_visibility: float | None = option(
+        0.8, Interval(float, 0.0, 1.0, allow_none=True),
+        "visible pairs from which a merge that kappa does not refuse, of two parts about equally thick "
+        "(within girth_ratio) along a wide boundary (girth_width), is convex though below tau: a cut "
+        "round a body's whole girth, where a part meets its parent along a narrow neck; none: tau "
+        "always applies")
+    girth_ratio: float = option(1.25, Interval(float, 1.0), "largest ratio of the two parts' inner radii for "
+                                "girth_visibility")
+    girth_width: float = option(3.5, Interval(float, 0.0),
+                                "edges of the samples' graph a boundary crosses, per square root of the two "
+                                "parts' geometric mean of samples, for girth_visibility (counted as for "
+                                "wide_neck)")
     crease_free_ratio: float | None = option(
         3.0, Interval(float, 1.0, allow_none=True),
         "boundaries creased less than this multiple of the crease inside the two parts (at most "
@@ -112,4 +124,6 @@ class ConvexityOptions(MethodOptions):
                          split_order=self.split_order,
                          crease_free_ratio=self.crease_free_ratio,
                          wrinkle_visibility=self.wrinkle_visibility,
-                         crease_free_visibility=self.crease_free_visibility)
+                         crease_free_visibility=self.crease_free_visibility,
+                         girth_visibility=self.girth_visibility, girth_ratio=self.girth_ratio,
+                         girth_width=self.girth_width)

@@ -230,6 +230,19 @@ class MergeRule:
         a grid carved from a viewpoint they are the depths of shadows). Boundaries crease free
         only by ``crease_free_ratio`` (a noisy or faceted surface) keep the test. None: the
         thickness test always applies.
+    girth_visibility : float or None, default=None
+        A merge that is not creased (``kappa``), whose two clusters are about equally thick
+        (their geometric-mean radii within ``girth_ratio``) and meet along a boundary that crosses
+        at least ``girth_width`` edges of the samples' graph per square root of the two
+        clusters' geometric mean of samples, is convex from this fraction of visible pairs
+        (``measure``) instead of ``tau``: such a boundary runs round a body's whole girth (the
+        hump and the rump of an animal, the face and the back of a head), where a part would
+        meet what it grows from along a narrow neck and be thinner than it. Needs
+        ``thickness_ratio``; None: ``tau`` always applies.
+    girth_ratio : float, default=1.25
+        The largest ratio (≥ 1) of the two clusters' radii for ``girth_visibility``.
+    girth_width : float, default=3.5
+        The boundary's width for ``girth_visibility``, counted as for ``wide_neck``.
     size_power : float, default=0.25
         The power of the sizes in that order past :attr:`MergeTree.n_auto` (0 to 1
         cross-validated with the people's counts: docs/CONVEXITY.md, "Sixteenth session"); 0:
@@ -250,6 +263,9 @@ class MergeRule:
     crease_free_ratio: float | None = 3.0
     size_power: float = 0.25
     wide_neck: float | None = None
+    girth_visibility: float | None = None
+    girth_ratio: float = 1.25
+    girth_width: float = 3.5
 
     def __post_init__(self) -> None:
         check_float(self.tau, name="tau", low=0.0, high=1.0)
@@ -259,9 +275,11 @@ class MergeRule:
         check_float(self.size_power, name="size_power", low=0.0)
         check_option(self.measure, ("union", "cross"), name="measure")
         check_option(self.split_order, ("score", "size"), name="split_order")
+        check_float(self.girth_width, name="girth_width", low=0.0)
+        check_float(self.girth_ratio, name="girth_ratio", low=1.0)
         if self.wide_neck is not None:
             check_float(self.wide_neck, name="wide_neck", low=0.0)
-        for name in ("wrinkle_visibility", "crease_free_visibility"):
+        for name in ("wrinkle_visibility", "crease_free_visibility", "girth_visibility"):
             if getattr(self, name) is not None:
                 check_float(getattr(self, name), name=name, low=0.0, high=1.0)
         for name in ("thickness_ratio", "crease_free_thickness_ratio", "crease_free_ratio"):
@@ -338,11 +356,15 @@ class _MergeState:
             free_ratio = rule.crease_free_thickness_ratio or rule.thickness_ratio
             untested = every_pair >= SOLID
             smooth_untested = untested
-            if rule.wide_neck is not None:  # n_edges counts every edge from both ends
-                wide = n_edges >= 2.0 * rule.wide_neck * np.sqrt(np.sqrt(np.outer(size, size)))
+            root = np.sqrt(np.sqrt(np.outer(size, size)))  # n_edges counts every edge from both ends
+            if rule.wide_neck is not None:
+                wide = n_edges >= 2.0 * rule.wide_neck * root
                 smooth_untested = untested | (wide & (crease < rule.crease_free))
             convex &= untested | (ratio <= np.log(rule.thickness_ratio))
             uncreased &= smooth_untested | (ratio <= np.log(free_ratio))
+            if rule.girth_visibility is not None:
+                convex |= ((union >= rule.girth_visibility) & ~creased & (ratio <= np.log(rule.girth_ratio))
+                           & (n_edges >= 2.0 * rule.girth_width * root))
         allowed = adjacent & (convex | uncreased)
         np.fill_diagonal(allowed, False)
         return ids, score, crease, adjacent, allowed
