@@ -306,7 +306,7 @@ def test_a_wide_boundary_skips_the_thickness_test():
 def test_a_cut_round_the_whole_girth_merges_below_tau():
     """Two halves of nine samples that see 70 of their 81 pairs across (0.864, below τ 0.9),
     gently creased (0.05, between ``crease_free`` and κ) along the nine edges of a 3 × 3 band
-    and the chain's edge: 9 / √9 = 3 edges per square root of a half's samples.
+    (the chain's edge 8–9 among them): 9 / √9 = 3 edges per square root of a half's samples.
 
     Equally thick, they merge from ``girth_visibility`` 0.85 when ``girth_width`` is 3, not at
     3.5, nor at 0.87 visible pairs, nor without the rule; one half 1.5 times as thick as the
@@ -321,9 +321,8 @@ def test_a_cut_round_the_whole_girth_merges_below_tau():
     rows, cols = np.meshgrid([6, 7, 8], [9, 10, 11], indexing="ij")
     band = csr_array((np.ones(9), (rows.ravel(), cols.ravel())), shape=(18, 18))
     graph = csr_array(((_chain(18) + band + band.T) > 0).astype(float))
-    cut = csr_array(((band + band.T + csr_array(([1.0, 1.0], ([8, 9], [9, 8])), shape=(18, 18))) > 0)
-                    .astype(float))
-    gentle, sharp = csr_array(0.05 * cut.toarray()), csr_array(0.5 * cut.toarray())
+    cut = (band + band.T).toarray()
+    gentle, sharp = csr_array(0.05 * cut), csr_array(0.5 * cut)
     even, uneven = np.ones(18), np.repeat([1.5, 1.0], 9)
     rule = MergeRule(thickness_ratio=2.0, crease_free_ratio=None, girth_visibility=0.85, girth_width=3.0)
     assert merge_pieces(two, vis, graph, gentle, rule, radius=even).n_auto == 1

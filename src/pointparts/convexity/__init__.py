@@ -14,8 +14,9 @@ clouds). The method:
    with the others';
 4. greedy merging of adjacent pieces, best first, while the union stays weakly convex (visible
    pairs ≥ τ), no concave crease separates them (mean angular distance along their boundary
-   ≤ κ) and they are about as thick (inner radius within a factor of 2)
-   (:func:`merge_pieces`, :class:`MergeRule`); the merge order, read backwards, is the tree;
+   ≤ κ) and they are about as thick (inner radius within a factor of 2), or from fewer visible
+   pairs when they are equally thick and meet along a wide boundary (a cut round a body's
+   girth) (:func:`merge_pieces`, :class:`MergeRule`); the merge order, read backwards, is the tree;
 5. the samples beside another part join the part they see the largest share of
    (:func:`pointparts.convexity.merge.reassign_by_sight`); every point takes the label of its
    geodesically nearest sample, and the boundaries between final parts are placed by a minimum

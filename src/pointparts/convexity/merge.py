@@ -396,8 +396,8 @@ def merge_pieces(pieces: np.ndarray, visibility: np.ndarray, graph: csr_array, c
     ``conv(a ∪ b) - crease_weight · crease(a, b)``, ``conv`` the fraction of mutually visible
     sample pairs and ``crease`` the mean of the concave angular distance over the graph edges
     between them. Merges that :class:`MergeRule` allows (weakly convex and uncreased, or crease
-    free, and of similar thickness) come first; the number of clusters when none is left is
-    :attr:`MergeTree.n_auto`. The remaining merges, best first in the order of
+    free, and of similar thickness; or round a body's girth) come first; the number of clusters
+    when none is left is :attr:`MergeTree.n_auto`. The remaining merges, best first in the order of
     ``rule.split_order`` (non-adjacent clusters last), complete the tree.
 
     Parameters
