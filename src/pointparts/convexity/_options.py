@@ -72,7 +72,8 @@ class ConvexityOptions(MethodOptions):
         0.8, Interval(float, 0.0, 1.0, allow_none=True),
         "visible pairs from which a merge that kappa does not refuse, of two parts about equally thick "
         "(within girth_ratio) along a wide boundary (girth_width), is convex though below tau: a cut "
-        "round a body's whole girth, not the narrow neck a part grows from; none: tau always applies")
+        "round a body's whole girth, not the narrow neck a part grows from; none (or thickness_ratio "
+        "none): tau always applies")
     girth_ratio: float = option(1.25, Interval(float, 1.0), "largest ratio of the two parts' inner radii for "
                                 "girth_visibility")
     girth_width: float = option(3.5, Interval(float, 0.0),
