@@ -235,9 +235,9 @@ class MergeRule:
         (their geometric-mean radii within ``girth_ratio``) and meet along a boundary that crosses
         at least ``girth_width`` edges of the samples' graph per square root of the two
         clusters' geometric mean of samples, is convex from this fraction of visible pairs
-        (``measure``) instead of ``tau``: such a boundary runs round a body's whole girth (the
-        hump and the rump of an animal, the face and the back of a head), where a part would
-        meet what it grows from along a narrow neck and be thinner than it. Needs
+        (``measure``) instead of ``tau``: such a boundary runs round a body's whole girth (between
+        the front and back halves of an animal's body or of a bust), where a part would meet
+        what it grows from along a narrow neck and be thinner than it. Needs
         ``thickness_ratio``; None: ``tau`` always applies.
     girth_ratio : float, default=1.25
         The largest ratio (≥ 1) of the two clusters' radii for ``girth_visibility``.
