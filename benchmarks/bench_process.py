@@ -20,6 +20,11 @@ repetition then runs, one after the other in the same loop (so they see the same
 
 The machine may be shared: the load average is printed before and after, every figure is the
 median of the repetitions, and the result is the ratio pointparts / CPC of the same run.
+
+pointparts runs from the checkout's ``src`` as an installed package does: from bytecode compiled
+beforehand (``compileall`` into a temporary ``PYTHONPYCACHEPREFIX``, as pip compiles a package
+when it installs it), even where ``PYTHONDONTWRITEBYTECODE`` is set, as it is on this project's
+machines; otherwise every run would compile the package's modules first (about 0.1 s).
 """
 
 from __future__ import annotations
@@ -109,6 +114,7 @@ def main(argv: list[str] | None = None) -> int:
     src = Path(__file__).resolve().parents[1] / "src"
     env_python = [sys.executable, "-m", "pointparts", "-q", "decompose"]
     os.environ["PYTHONPATH"] = str(src)
+    os.environ.pop("PYTHONDONTWRITEBYTECODE", None)
     print(f"{platform.platform()} | cpus={os.cpu_count()} | load average before "
           + ", ".join(f"{x:.2f}" for x in os.getloadavg()))
     print(f"peer: {peer or 'not built: ratios against the in-process baseline'}; repeats: {args.repeat}; "
@@ -119,6 +125,9 @@ def main(argv: list[str] | None = None) -> int:
     rows = []
     with tempfile.TemporaryDirectory(prefix="pointparts-process-") as tmp:
         folder = Path(tmp)
+        os.environ["PYTHONPYCACHEPREFIX"] = str(folder / "bytecode")
+        for tree in {src, args.old_src or src}:
+            subprocess.run([sys.executable, "-m", "compileall", "-q", str(tree)], check=True)
         for n in sizes:
             ply, xyz, d = write_clouds(n, folder, not args.no_normals, peer is not None)
             settings = peer_settings(d)

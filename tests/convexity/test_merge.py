@@ -408,7 +408,7 @@ def test_merge_stops_between_thin_and_thick_pieces():
 
 
 def test_boundary_cut_does_not_swallow_a_small_part():
-    """A 7 x 7 patch of a 40 x 40 grid lies almost wholly in the band: the cut must not shrink it away."""
+    """A 7 x 7 patch of a 40 x 40 grid, every point of it on the band: the cut must not shrink it away."""
     from scipy.spatial import cKDTree
 
     from pointparts.convexity._pipeline import _GRAPH_NEIGHBOURS, _cut_boundaries
@@ -420,23 +420,43 @@ def test_boundary_cut_does_not_swallow_a_small_part():
     nrm = np.tile([0.0, 0.0, 1.0], (len(pts), 1))
     inner = (np.abs(pts[:, 0] - 0.5) < 0.1) & (np.abs(pts[:, 1] - 0.5) < 0.1)
     node = np.where(inner, 2, 1)
-    ni = cKDTree(pts).query(pts, k=33)[1]
+    other = np.where(inner, 1, 2)
+    tree = cKDTree(pts)
+    band = inner | np.array([inner[j].any() for j in tree.query_ball_point(pts, 0.1)])  # 4 spacings
     graph = symmetrize(_knn_graph(pts, _GRAPH_NEIGHBOURS))
-    labels, band = _cut_boundaries(pts, nrm, graph, node, ni[:, 1:], np.array([1, 2]))
-    assert band[inner].mean() > 0.9
+    labels, kept = _cut_boundaries(pts, nrm, graph, node, band, other, np.array([1, 2]))
+    assert np.array_equal(kept, band)
     assert np.array_equal(labels[inner], node[inner])
     assert set(np.unique(labels)) == {1, 2}
 
 
-@pytest.mark.parametrize("offset", [3, 4])
-def test_boundary_cut_moves_a_boundary_four_spacings_off_onto_the_crease(offset):
-    """A floor meets a wall at a concave 90° crease (grids of spacing h); the labels the samples
-    give put the boundary ``offset`` rows of the floor before the crease. The band (points with
-    another part among their nearest ``_BAND_NEIGHBOURS``) must reach the crease for the min cut to
-    move the boundary there: 32 neighbours (about 3.2 h) reach it from 3 rows, not from 4."""
+def test_the_band_is_the_points_a_sample_of_another_part_is_at_most_a_spacing_farther_from():
+    """Samples 0..9 on a line, a unit apart (the graph a chain), parts 0 below 5 and 1 from 5 on;
+    points every 0.1 from 0.05. A point of sample 4's cell at x is 5 - x from sample 5 and |x - 4|
+    from its own: 9 - 2x more, under one spacing for x > 4 only; in sample 5's cell 2x - 9, under
+    one for x < 5. So the band is the ten points between 4 and 5, each facing the other part."""
+    from pointparts.convexity._pipeline import _boundary_band
+
+    samples = np.column_stack([np.arange(10.0), np.zeros(10), np.zeros(10)])
+    chain = _chain(10)
+    points = np.column_stack([np.arange(100) * 0.1 + 0.05, np.zeros(100), np.zeros(100)])
+    patch = np.floor(points[:, 0] + 0.5).astype(np.int64).clip(0, 9)
+    part = (np.arange(10) >= 5).astype(np.int64)
+    band, other = _boundary_band(points, samples, chain, patch, part)
+    assert np.flatnonzero(band).tolist() == list(range(40, 50))
+    assert np.array_equal(other[40:45], [1] * 5) and np.array_equal(other[45:50], [0] * 5)
+    assert np.array_equal(other[~band], part[patch][~band])  # off the band: its own part
+
+
+@pytest.mark.parametrize(("width", "on_the_crease"), [(1.0, True), (0.3, False)])
+def test_the_band_reaches_a_crease_the_samples_miss_by_a_cell(monkeypatch, width, on_the_crease):
+    """A floor meets a wall at a concave 90° crease (grids of spacing h, samples every 5 h); one
+    column of floor samples next to the wall is given the wall's part, so the samples' boundary
+    lies five rows of points before the crease. With a band of a sample spacing the min cut moves
+    the boundary onto the crease; with 0.3 of one it cannot reach it."""
     from scipy.spatial import cKDTree
 
-    from pointparts.convexity._pipeline import _BAND_NEIGHBOURS, _GRAPH_NEIGHBOURS, _cut_boundaries
+    from pointparts.convexity import _pipeline
     from pointparts.graph.neighborhood import _knn_graph, symmetrize
 
     h = 0.025
@@ -447,11 +467,19 @@ def test_boundary_cut_moves_a_boundary_four_spacings_off_onto_the_crease(offset)
     pts = np.vstack([floor, wall])
     nrm = np.vstack([np.tile([0.0, 0.0, 1.0], (u.size, 1)), np.tile([-1.0, 0.0, 0.0], (u.size, 1))])
     on_wall = np.arange(len(pts)) >= u.size
-    node = np.where(on_wall | (pts[:, 0] > (39.5 - offset) * h), 2, 1)
-    ni = cKDTree(pts).query(pts, k=_BAND_NEIGHBOURS + 1)[1]
-    graph = symmetrize(_knn_graph(pts, _GRAPH_NEIGHBOURS))
-    labels, _ = _cut_boundaries(pts, nrm, graph, node, ni[:, 1:], np.array([1, 2]))
-    assert np.array_equal(labels, np.where(on_wall, 2, 1))
+    every = (np.rint(u / h).astype(int) % 5 == 2) & (np.rint(v / h).astype(int) % 5 == 2)
+    index = np.flatnonzero(np.concatenate([every, every]))
+    samples = pts[index]
+    part = np.where(on_wall[index] | (samples[:, 0] > 36 * h), 1, 0)  # floor column x = 37 h: the wall's
+    patch = cKDTree(samples).query(pts)[1]
+    assert np.array_equal(part[patch] == 1, on_wall | (pts[:, 0] > 34.5 * h))  # rows 35 h to 39 h wrong
+    monkeypatch.setattr(_pipeline, "_BAND_WIDTH", width)
+    sample_graph = symmetrize(_knn_graph(samples, _pipeline._GRAPH_NEIGHBOURS))
+    band, other = _pipeline._boundary_band(pts, samples, sample_graph, patch, part)
+    graph = symmetrize(_knn_graph(pts, _pipeline._GRAPH_NEIGHBOURS))
+    leaves = np.array([1, 2])
+    labels, _ = _pipeline._cut_boundaries(pts, nrm, graph, leaves[part[patch]], band, leaves[other], leaves)
+    assert np.array_equal(labels == 2, on_wall) == on_the_crease
 
 
 @pytest.mark.slow

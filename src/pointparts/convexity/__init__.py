@@ -20,8 +20,8 @@ clouds). The method:
 5. the samples beside another part join the part they see the largest share of
    (:func:`pointparts.convexity.merge.reassign_by_sight`); every point takes the label of its
    geodesically nearest sample, and the boundaries between final parts are placed by a minimum
-   cut in a band around them (:func:`pointparts.graph.refine_boundaries`), cheap along concave
-   edges.
+   cut in a band about a sample spacing wide either side of them
+   (:func:`pointparts.graph.refine_boundaries`), cheap along concave edges.
 
 A cloud of more than ``max_closed_points`` (20,000) points that a random subset of that many
 closes without a leak is decomposed on that subset; another cloud of more than ``max_points``

@@ -73,18 +73,27 @@ _GRAPH_NEIGHBOURS = 8
 
 _STEP_SAMPLES = 3.2
 """A sample's centre for its steps is the mean of this many samples' worth of its nearest points (64
-at 20 points a sample, at most the 64 of the neighbour query): depth noise of 0.5 % of the diagonal
-made hundreds of a scan's sample edges steps when the samples themselves were read, none or two
-when their centres are."""
+at 20 points a sample, at most ``_STEP_NEIGHBOURS``): depth noise of 0.5 % of the diagonal made
+hundreds of a scan's sample edges steps when the samples themselves were read, none or two when
+their centres are."""
+
+_STEP_NEIGHBOURS = 64
+"""The most nearest points a sample's centre for its steps is the mean of."""
 
 _BEHIND_ROWS = 65536
 """Rows of the cloud and its viewpoints :func:`_behind` reads at a time."""
 
-_BAND_NEIGHBOURS = 64
-"""Neighbours per point that decide whether it lies on a boundary between parts: about 4.5 point
-spacings, a sample's cell at 20K points, so the min cut reaches a crease the samples' labels miss
-by a cell (16, 32, 48, 64, 96 cross-validated; 96 scores alike and queries half as much again:
-docs/CONVEXITY.md, "Fifteenth session")."""
+_BAND_WIDTH = 1.0
+"""A point lies on a boundary between parts when a sample of another part, next to its own sample in
+the samples' graph, is less than this many sample spacings (the graph's median edge) farther from it
+than its own: about a sample's cell each side of the samples' boundary, so the min cut reaches a
+crease the samples' labels miss by a cell, whatever the points' density (0.5, 0.75, 1, 1.25
+cross-validated, and the whole cell of such a sample; it replaced the 64 nearest points:
+docs/CONVEXITY.md, "Thirtieth session")."""
+
+_POINT_NEIGHBOURS = 16
+"""Nearest points per point queried once for every stage (normals' PCA 16, areas 12, graph and
+strays 8)."""
 
 _NEAREST_REACH = 4.0
 """Kept points' median spacings within which a left-out point's nearest kept point is looked for first."""
@@ -360,13 +369,13 @@ class _Neighbours:
     """The points' k-d tree and each point's nearest neighbours, itself first: one query for every stage."""
 
     tree: cKDTree  # of the points (m, 3)
-    distances: np.ndarray  # (m, min(_BAND_NEIGHBOURS, m - 1) + 1) float64
+    distances: np.ndarray  # (m, min(_POINT_NEIGHBOURS, m - 1) + 1) float64
     indices: np.ndarray  # (m, same) int64
 
     @classmethod
     def of(cls, points: np.ndarray) -> _Neighbours:
         tree = cKDTree(points)
-        distances, indices = tree.query(points, k=min(_BAND_NEIGHBOURS, len(points) - 1) + 1,
+        distances, indices = tree.query(points, k=min(_POINT_NEIGHBOURS, len(points) - 1) + 1,
                                         workers=query_threads())
         return cls(tree, distances, indices)
 
@@ -376,7 +385,7 @@ class _Neighbours:
         the others are queried again (a few hundred rows instead of every one, about 0.1 s at 20K).
         """
         keep = np.flatnonzero(~drop)
-        if min(_BAND_NEIGHBOURS, len(keep) - 1) + 1 != self.indices.shape[1]:
+        if min(_POINT_NEIGHBOURS, len(keep) - 1) + 1 != self.indices.shape[1]:
             return _Neighbours.of(points[keep])
         renumber = np.full(len(points), -1, dtype=np.int64)
         renumber[keep] = np.arange(len(keep))
@@ -439,8 +448,9 @@ class _Samples:
         kinks = None if options.min_kink is None else _chord_kinks(graph, index, points, normals,
                                                                  floor=options.min_kink)
         if near is not None and options.min_step is not None:
-            k = min(_BAND_NEIGHBOURS, max(1, round(_STEP_SAMPLES * len(points) / len(index))))
-            centres = points[near.indices[index, :k]].mean(axis=1)
+            k = min(_STEP_NEIGHBOURS, len(points), max(1, round(_STEP_SAMPLES * len(points) / len(index))))
+            nearest = near.tree.query(sp, k=k, workers=query_threads())[1].reshape(len(index), k)
+            centres = points[nearest].mean(axis=1)
             steps = _chord_steps(graph, sp, sn, centres, floor=options.min_step)
             log.debug("convexity: %d of the samples' %d edges step over a riser the view hid",
                       int(np.count_nonzero(steps.data)) // 2, graph.nnz // 2)
@@ -559,7 +569,10 @@ def _label_points(points: np.ndarray, normals: np.ndarray, samples: _Samples, pi
     point_node = sample_node[patch]
     band = np.zeros(n, dtype=bool)
     if len(leaves) > 1 and boundary == "mincut":
-        point_node, band = _cut_boundaries(points, normals, point_graph, point_node, ni[:, 1:], leaves)
+        position = np.searchsorted(leaves, sample_node)
+        band, other = _boundary_band(points, samples.points, samples.graph, patch, position)
+        point_node, band = _cut_boundaries(points, normals, point_graph, point_node, band, leaves[other],
+                                           leaves)
 
     rep_sample = np.zeros(len(parent), dtype=np.int64)
     weight = np.zeros(len(parent))
@@ -598,26 +611,50 @@ def _membership(tree: PartTree, dist: np.ndarray, rep_sample: np.ndarray,
     return np.where(total > 0, closeness / np.maximum(total, 1e-300), own)
 
 
+def _boundary_band(points: np.ndarray, sample_points: np.ndarray, graph: csr_array, patch: np.ndarray,
+                   sample_part: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """The points (n, 3) near a boundary between parts, and the part across it.
+
+    A point is on the band when one of its sample's neighbours in the samples' ``graph`` (s, s) is
+    of another part and less than ``_BAND_WIDTH`` sample spacings (the graph's median edge) farther
+    from the point than its own sample (``sample_points`` (s, 3), ``patch`` (n,) each point's);
+    the part across (``sample_part`` (s,)) is that of the nearest such sample. Returns (n,) bool
+    and (n,) int64 (a point's own part off the band).
+    """
+    rows = np.repeat(np.arange(len(sample_part)), np.diff(graph.indptr))
+    cols = graph.indices
+    spacing = float(np.median(np.linalg.norm(sample_points[rows] - sample_points[cols], axis=1)))
+    across = sample_part[cols] != sample_part[rows]
+    other = sample_part[patch]
+    candidates = np.flatnonzero(np.bincount(rows[across], minlength=len(sample_part))[patch] > 0)
+    neighbours = np.full((len(sample_part), int(np.diff(graph.indptr).max(initial=0))), -1, dtype=np.int64)
+    neighbours[rows, np.arange(len(rows)) - graph.indptr[rows]] = np.where(across, cols, -1)
+    near = neighbours[patch[candidates]]  # (m, most neighbours): samples of another part, or -1
+    to_near = np.linalg.norm(points[candidates, None, :] - sample_points[np.maximum(near, 0)], axis=2)
+    to_near[near < 0] = np.inf
+    nearest = to_near.argmin(axis=1)
+    gap = to_near[np.arange(len(candidates)), nearest] - np.linalg.norm(
+        points[candidates] - sample_points[patch[candidates]], axis=1)
+    on = gap < _BAND_WIDTH * spacing
+    band = np.zeros(len(points), dtype=bool)
+    band[candidates[on]] = True
+    other[candidates[on]] = sample_part[near[on, nearest[on]]]
+    return band, other
+
+
 def _cut_boundaries(points: np.ndarray, normals: np.ndarray, graph: csr_array, node: np.ndarray,
-                    neighbours: np.ndarray, leaves: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """Min-cut boundaries: points with another part among their neighbours are cut between the two."""
+                    band: np.ndarray, across: np.ndarray,
+                    leaves: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Min-cut boundaries: the points of the ``band`` (n,) bool are cut between their part ``node``
+    (n,) and the part ``across`` (n,) (both nodes of ``leaves``), on the points' ``graph`` (n, n)."""
     index = np.full(int(leaves.max()) + 1, -1, dtype=np.int64)
     index[leaves] = np.arange(len(leaves))
     label = index[node]
-    other = label[neighbours]
-    differs = other != label[:, None]
-    band = differs.any(axis=1)
     membership = np.zeros((len(points), len(leaves)))
     membership[np.arange(len(points)), label] = 1.0
     rows = np.flatnonzero(band)
-    if rows.size:
-        # The most frequent other part among the neighbours (the lowest of a tie).
-        votes = np.zeros((rows.size, len(leaves)), dtype=np.int64)
-        r, c = np.nonzero(differs[rows])
-        np.add.at(votes, (r, other[rows][r, c]), 1)
-        second = votes.argmax(axis=1)
-        membership[rows, label[rows]] = 0.5
-        membership[rows, second] = 0.5
+    membership[rows, label[rows]] = 0.5
+    membership[rows, index[across[rows]]] = 0.5
     # The band's min cut reads the angular distance of the edges near the band and its mean over all.
     best, second, fuzzy = fuzzy_band(membership)
     # The graph is symmetric and so is the angular distance: its mean over the edges i < j is the mean.
