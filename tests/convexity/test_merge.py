@@ -430,30 +430,31 @@ def test_boundary_cut_does_not_swallow_a_small_part():
     assert set(np.unique(labels)) == {1, 2}
 
 
-def test_the_band_is_the_points_a_sample_of_another_part_is_at_most_a_spacing_farther_from():
+def test_the_band_is_the_points_a_sample_of_another_part_is_little_farther_from():
     """Samples 0..9 on a line, a unit apart (the graph a chain), parts 0 below 5 and 1 from 5 on;
-    points every 0.1 from 0.05. A point of sample 4's cell at x is 5 - x from sample 5 and |x - 4|
-    from its own: 9 - 2x more, under one spacing for x > 4 only; in sample 5's cell 2x - 9, under
-    one for x < 5. So the band is the ten points between 4 and 5, each facing the other part."""
-    from pointparts.convexity._pipeline import _boundary_band
+    points every 0.1 from 0.05. The samples of the other part within two steps are 5 for samples 3
+    and 4, and 4 for samples 5 and 6. A point of sample 4's cell is at most one unit farther from
+    sample 5 than from its own, one of sample 3's cell at x is 8 - 2x farther (under 1.25 for
+    x > 3.375: the point 3.45); by symmetry the band ends at 5.55. Each faces the other part."""
+    from pointparts.convexity._pipeline import _BAND_WIDTH, _boundary_band
 
+    assert _BAND_WIDTH == 1.25
     samples = np.column_stack([np.arange(10.0), np.zeros(10), np.zeros(10)])
-    chain = _chain(10)
     points = np.column_stack([np.arange(100) * 0.1 + 0.05, np.zeros(100), np.zeros(100)])
     patch = np.floor(points[:, 0] + 0.5).astype(np.int64).clip(0, 9)
     part = (np.arange(10) >= 5).astype(np.int64)
-    band, other = _boundary_band(points, samples, chain, patch, part)
-    assert np.flatnonzero(band).tolist() == list(range(40, 50))
-    assert np.array_equal(other[40:45], [1] * 5) and np.array_equal(other[45:50], [0] * 5)
+    band, other = _boundary_band(points, samples, _chain(10), patch, part)
+    assert np.flatnonzero(band).tolist() == list(range(34, 56))  # 3.45 to 5.55
+    assert np.array_equal(other[34:45], [1] * 11) and np.array_equal(other[45:56], [0] * 11)
     assert np.array_equal(other[~band], part[patch][~band])  # off the band: its own part
 
 
-@pytest.mark.parametrize(("width", "on_the_crease"), [(1.0, True), (0.3, False)])
+@pytest.mark.parametrize(("width", "on_the_crease"), [(1.25, True), (0.3, False)])
 def test_the_band_reaches_a_crease_the_samples_miss_by_a_cell(monkeypatch, width, on_the_crease):
     """A floor meets a wall at a concave 90° crease (grids of spacing h, samples every 5 h); one
     column of floor samples next to the wall is given the wall's part, so the samples' boundary
-    lies five rows of points before the crease. With a band of a sample spacing the min cut moves
-    the boundary onto the crease; with 0.3 of one it cannot reach it."""
+    lies five rows of points before the crease. With the band's width the min cut moves the
+    boundary onto the crease; with 0.3 sample spacings it cannot reach it."""
     from scipy.spatial import cKDTree
 
     from pointparts.convexity import _pipeline

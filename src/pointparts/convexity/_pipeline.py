@@ -83,12 +83,12 @@ _STEP_NEIGHBOURS = 64
 _BEHIND_ROWS = 65536
 """Rows of the cloud and its viewpoints :func:`_behind` reads at a time."""
 
-_BAND_WIDTH = 1.0
-"""A point lies on a boundary between parts when a sample of another part, next to its own sample in
-the samples' graph, is less than this many sample spacings (the graph's median edge) farther from it
-than its own: about a sample's cell each side of the samples' boundary, so the min cut reaches a
-crease the samples' labels miss by a cell, whatever the points' density (0.5, 0.75, 1, 1.25
-cross-validated, and the whole cell of such a sample; it replaced the 64 nearest points:
+_BAND_WIDTH = 1.25
+"""A point lies on a boundary between parts when a sample of another part, at most two steps from
+its own sample in the samples' graph, is less than this many sample spacings (the graph's median
+edge) farther from it than its own: a band past the samples' boundary cell on either side, so the
+min cut reaches a crease the samples' labels miss by a cell, whatever the points' density (one and
+two steps, widths from 0.5 to 1.5, cross-validated; it replaced the 64 nearest points:
 docs/CONVEXITY.md, "Thirtieth session")."""
 
 _POINT_NEIGHBOURS = 16
@@ -615,21 +615,27 @@ def _boundary_band(points: np.ndarray, sample_points: np.ndarray, graph: csr_arr
                    sample_part: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """The points (n, 3) near a boundary between parts, and the part across it.
 
-    A point is on the band when one of its sample's neighbours in the samples' ``graph`` (s, s) is
-    of another part and less than ``_BAND_WIDTH`` sample spacings (the graph's median edge) farther
-    from the point than its own sample (``sample_points`` (s, 3), ``patch`` (n,) each point's);
-    the part across (``sample_part`` (s,)) is that of the nearest such sample. Returns (n,) bool
-    and (n,) int64 (a point's own part off the band).
+    A point is on the band when a sample of another part, at most two steps from its own sample
+    in the samples' ``graph`` (s, s), is less than ``_BAND_WIDTH`` sample spacings (the graph's
+    median edge) farther from the point than its own sample (``sample_points`` (s, 3), ``patch``
+    (n,) each point's); the part across (``sample_part`` (s,)) is that of the nearest such sample.
+    Returns (n,) bool and (n,) int64 (a point's own part off the band).
     """
-    rows = np.repeat(np.arange(len(sample_part)), np.diff(graph.indptr))
-    cols = graph.indices
-    spacing = float(np.median(np.linalg.norm(sample_points[rows] - sample_points[cols], axis=1)))
-    across = sample_part[cols] != sample_part[rows]
+    s = len(sample_part)
+    rows = np.repeat(np.arange(s), np.diff(graph.indptr))
+    spacing = float(np.median(np.linalg.norm(sample_points[rows] - sample_points[graph.indices], axis=1)))
+    step = csr_array((np.ones(graph.nnz), graph.indices, graph.indptr), shape=graph.shape)
+    reach = csr_array(step @ step + step)  # the samples within two steps
+    reach.sort_indices()
+    rows = np.repeat(np.arange(s), np.diff(reach.indptr))
+    across = sample_part[reach.indices] != sample_part[rows]
+    r, c = rows[across], reach.indices[across]  # by row, in the graph's order
+    count = np.bincount(r, minlength=s)
+    neighbours = np.full((s, int(count.max(initial=0))), -1, dtype=np.int64)
+    neighbours[r, np.arange(len(r)) - (np.cumsum(count) - count)[r]] = c
     other = sample_part[patch]
-    candidates = np.flatnonzero(np.bincount(rows[across], minlength=len(sample_part))[patch] > 0)
-    neighbours = np.full((len(sample_part), int(np.diff(graph.indptr).max(initial=0))), -1, dtype=np.int64)
-    neighbours[rows, np.arange(len(rows)) - graph.indptr[rows]] = np.where(across, cols, -1)
-    near = neighbours[patch[candidates]]  # (m, most neighbours): samples of another part, or -1
+    candidates = np.flatnonzero(count[patch] > 0)
+    near = neighbours[patch[candidates]]  # (m, most such samples): samples of another part, or -1
     to_near = np.linalg.norm(points[candidates, None, :] - sample_points[np.maximum(near, 0)], axis=2)
     to_near[near < 0] = np.inf
     nearest = to_near.argmin(axis=1)
