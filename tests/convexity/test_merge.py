@@ -447,6 +447,10 @@ def test_the_band_is_the_points_a_sample_of_another_part_is_little_farther_from(
     assert np.flatnonzero(band).tolist() == list(range(34, 56))  # 3.45 to 5.55
     assert np.array_equal(other[34:45], [1] * 11) and np.array_equal(other[45:56], [0] * 11)
     assert np.array_equal(other[~band], part[patch][~band])  # off the band: its own part
+    apart = _chain(10).tolil()
+    apart[4, 5] = apart[5, 4] = 0  # parts that never meet: no band
+    band, other = _boundary_band(points, samples, csr_array(apart.tocsr()), patch, part)
+    assert not band.any() and np.array_equal(other, part[patch])
 
 
 @pytest.mark.parametrize(("width", "on_the_crease"), [(1.25, True), (0.3, False)])

@@ -635,6 +635,9 @@ def _boundary_band(points: np.ndarray, sample_points: np.ndarray, graph: csr_arr
     neighbours[r, np.arange(len(r)) - (np.cumsum(count) - count)[r]] = c
     other = sample_part[patch]
     candidates = np.flatnonzero(count[patch] > 0)
+    band = np.zeros(len(points), dtype=bool)
+    if not len(candidates):  # no part meets another in the graph (pieces apart)
+        return band, other
     near = neighbours[patch[candidates]]  # (m, most such samples): samples of another part, or -1
     to_near = np.linalg.norm(points[candidates, None, :] - sample_points[np.maximum(near, 0)], axis=2)
     to_near[near < 0] = np.inf
@@ -642,7 +645,6 @@ def _boundary_band(points: np.ndarray, sample_points: np.ndarray, graph: csr_arr
     gap = to_near[np.arange(len(candidates)), nearest] - np.linalg.norm(
         points[candidates] - sample_points[patch[candidates]], axis=1)
     on = gap < _BAND_WIDTH * spacing
-    band = np.zeros(len(points), dtype=bool)
     band[candidates[on]] = True
     other[candidates[on]] = sample_part[near[on, nearest[on]]]
     return band, other
