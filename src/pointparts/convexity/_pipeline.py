@@ -78,7 +78,7 @@ hundreds of a scan's sample edges steps when the samples themselves were read, n
 their centres are."""
 
 _STEP_NEIGHBOURS = 64
-"""The most nearest points a sample's centre for its steps is the mean of."""
+"""At most this many nearest points make a sample's centre for its steps (a query of the samples)."""
 
 _BEHIND_ROWS = 65536
 """Rows of the cloud and its viewpoints :func:`_behind` reads at a time."""
@@ -629,7 +629,7 @@ def _boundary_band(points: np.ndarray, sample_points: np.ndarray, graph: csr_arr
     reach.sort_indices()
     rows = np.repeat(np.arange(s), np.diff(reach.indptr))
     across = sample_part[reach.indices] != sample_part[rows]
-    r, c = rows[across], reach.indices[across]  # by row, in the graph's order
+    r, c = rows[across], reach.indices[across]  # sorted by row
     count = np.bincount(r, minlength=s)
     neighbours = np.full((s, int(count.max(initial=0))), -1, dtype=np.int64)
     neighbours[r, np.arange(len(r)) - (np.cumsum(count) - count)[r]] = c
