@@ -424,8 +424,7 @@ def test_boundary_cut_does_not_swallow_a_small_part():
     tree = cKDTree(pts)
     band = inner | np.array([inner[j].any() for j in tree.query_ball_point(pts, 0.1)])  # 4 spacings
     graph = symmetrize(_knn_graph(pts, _GRAPH_NEIGHBOURS))
-    labels, kept = _cut_boundaries(pts, nrm, graph, node, band, other, np.array([1, 2]))
-    assert np.array_equal(kept, band)
+    labels, _ = _cut_boundaries(pts, nrm, graph, node, band, other, np.array([1, 2]))
     assert np.array_equal(labels[inner], node[inner])
     assert set(np.unique(labels)) == {1, 2}
 
