@@ -47,6 +47,7 @@ STAGES = [  # (row, function names that do it: the first one found is used)
     ("merges (every run)", ("merge_pieces",), ""),
     ("medoid of the runs", ("_medoid",), ""),
     ("labels of every point", ("_label_points",), "minus cut"),
+    ("boundary band (from the samples)", ("_boundary_band",), ""),
     ("boundary cut", ("_cut_boundaries",), ""),
     ("expansion to every point", ("carried_to",), "plus nearest"),  # the nearest read point of the others
 ]
@@ -94,7 +95,7 @@ def stage_times(cum: dict[str, float]) -> dict[str, float]:
         elif adjust == "plus edges":
             value += cum.get("_edge_distances", cum.get("edge_distances", 0.0))
         elif adjust == "minus cut":
-            value -= cum.get("_cut_boundaries", 0.0)
+            value -= cum.get("_cut_boundaries", 0.0) + cum.get("_boundary_band", 0.0)
         elif adjust == "plus nearest":
             value += cum.get("nearest", 0.0)
         out[row] = value
