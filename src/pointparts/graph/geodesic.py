@@ -2,24 +2,20 @@
 
 from __future__ import annotations
 
-import contextlib
-import ctypes
 import multiprocessing
 import os
-import signal
-import sys
 from concurrent.futures import ProcessPoolExecutor
 
 import numpy as np
 from scipy.sparse import csr_array
 from scipy.sparse.csgraph import dijkstra
 
+from .._workers import can_fork, die_with_parent, kill_workers
 from ..errors import InvalidInputError
 from .neighborhood import connected_parts, symmetrize
 
 __all__ = ["geodesic_distances"]
 
-_PR_SET_PDEATHSIG = 1
 _ROWS_PER_CHUNK = 512
 _MIN_ROWS_PER_JOB = 1000
 
@@ -37,25 +33,10 @@ def _n_workers(n_jobs: int | None, n_rows: int) -> int:
 
     A daemonic process (a Dask or ``multiprocessing.Pool`` worker) may not have children: serial.
     """
-    if n_jobs is None or n_jobs == 1 or sys.platform != "linux" or multiprocessing.current_process().daemon:
-        return 1
-    if "fork" not in multiprocessing.get_all_start_methods():
+    if n_jobs is None or n_jobs == 1 or not can_fork():
         return 1
     wanted = (os.cpu_count() or 1) if n_jobs < 0 else n_jobs
     return max(1, min(wanted, n_rows // _MIN_ROWS_PER_JOB))
-
-
-def _die_with_parent(parent: int) -> None:
-    """Worker set-up: be killed when the parent dies (even by SIGKILL), and die at once on SIGTERM/SIGINT.
-
-    Linux's ``prctl(PR_SET_PDEATHSIG, SIGKILL)``; a parent already gone by then ends the worker.
-    """
-    signal.signal(signal.SIGTERM, signal.SIG_DFL)
-    signal.signal(signal.SIGINT, signal.SIG_DFL)
-    with contextlib.suppress(OSError, AttributeError):
-        ctypes.CDLL(None, use_errno=True).prctl(_PR_SET_PDEATHSIG, int(signal.SIGKILL), 0, 0, 0)
-    if os.getppid() != parent:
-        os._exit(1)
 
 
 def _all_rows(graph: csr_array, sources: np.ndarray, dtype: type, n_jobs: int | None) -> np.ndarray:
@@ -64,28 +45,17 @@ def _all_rows(graph: csr_array, sources: np.ndarray, dtype: type, n_jobs: int | 
         return _shortest_paths(graph, sources, dtype)
     parts = np.array_split(sources, workers)
     pool = ProcessPoolExecutor(workers, mp_context=multiprocessing.get_context("fork"),
-                               initializer=_die_with_parent, initargs=(os.getpid(),))
+                               initializer=die_with_parent, initargs=(os.getpid(),))
     try:
         rows = list(pool.map(_shortest_paths, [graph] * workers, parts, [dtype] * workers))
     except BaseException:
         # Ctrl-C, SIGTERM or an error: the workers stop now, not after their rows (a worker that
         # dies, e.g. of the OOM killer, makes map raise BrokenProcessPool instead of hanging).
-        _kill_workers(pool)
+        kill_workers(pool)
         raise
     finally:
         pool.shutdown(wait=True, cancel_futures=True)
     return np.vstack(rows)
-
-
-def _kill_workers(pool: ProcessPoolExecutor) -> None:
-    """``pool.kill_workers()`` (Python >= 3.14), or the same on the pool's process table."""
-    kill = getattr(pool, "kill_workers", None)
-    if kill is not None:
-        kill()
-        return
-    for process in list((getattr(pool, "_processes", None) or {}).values()):
-        with contextlib.suppress(OSError, ValueError):
-            process.kill()
 
 
 def geodesic_distances(graph: csr_array, *, dtype: type = np.float32, n_jobs: int | None = 1) -> np.ndarray:
