@@ -16,7 +16,9 @@ profiler adds a few percent to the Python loops). With
 ``--src`` the same is run on another checkout's ``src`` (the code before a change), in the
 same loop, so both see the same load; the last column is then new / old. The fixed baseline
 of ``bench_stages.py`` is timed (in CPU time) in every process and the times are also given as
-multiples of it.
+multiples of it. ``decompose`` runs with ``n_jobs=1``, every stage in the profiled process: with
+more, the samples' graph is built in a forked process beside the grid, where the profiler does not
+see it (``bench_process.py`` times the whole).
 """
 
 from __future__ import annotations
@@ -66,12 +68,12 @@ def worker(n: int, normals_given: bool, wall: bool) -> None:
     base = baseline_seconds(timer=time.process_time)
     shape = datasets.quadruped(n, random_state=0)
     normals = shape.normals if normals_given else None
-    decompose(shape.points[:20000], None if normals is None else normals[:20000])
+    decompose(shape.points[:20000], None if normals is None else normals[:20000], n_jobs=1)
     clock = time.perf_counter if wall else time.process_time
     profile = cProfile.Profile(clock)
     start = clock()
     profile.enable()
-    decompose(shape.points, normals)
+    decompose(shape.points, normals, n_jobs=1)  # the samples' graph here, not in a forked process
     profile.disable()
     total = clock() - start
     stats = pstats.Stats(profile).stats

@@ -165,7 +165,9 @@ def decompose(
         Seed of the random steps (the convexity method's subset, grid probes and k-means).
     n_jobs : int or None, default=-1
         Processes for the fuzzy method's all-pairs shortest paths (-1: one per core; Linux
-        only, see ``geodesic_distances``). Results do not depend on it.
+        only, see ``geodesic_distances``); for the convexity method, other than 1 or None, the
+        samples' graph is built in a forked process while the occupancy grid is made (Linux, two
+        cores or more). Results do not depend on it.
     progress : bool, default=False
         Show progress of the stages on stderr.
     **deprecated

@@ -12,6 +12,8 @@ from scipy.sparse import csr_array
 
 import pointparts.normals as normals_module
 from pointparts import ConvexityOptions, PartDecomposer, datasets, decompose
+from pointparts._validation import thread_count
+from pointparts._workers import can_fork
 from pointparts.convexity import MergeRule, convexity_decomposition, merge_pieces, over_segment
 from pointparts.convexity._pipeline import _medoid, _Neighbours
 from pointparts.convexity.merge import (
@@ -623,6 +625,43 @@ def test_a_closed_cloud_is_read_on_max_closed_points_else_on_max_points(pca_cent
     untried = convexity_decomposition(p, n, max_closed_points=3000, **options)
     assert opened.params["read_points"] == untried.params["read_points"] > 2900  # 3000, some isolated
     assert np.array_equal(opened.labels, untried.labels)
+
+
+@pytest.mark.skipif(not can_fork() or thread_count() < 2, reason="the graph is forked on Linux, on 2+ cores")
+def test_the_samples_graph_built_beside_the_grid_gives_the_same_labels(dumbbell, monkeypatch):
+    """With n_jobs -1 the samples' graph comes from a forked process, built while the grid is made:
+    the labels and tree of n_jobs=1, and the same again when that process fails (built here then);
+    one core (OMP_NUM_THREADS=1) or n_jobs=1 forks nothing."""
+    import pointparts.convexity._pipeline as pipeline
+
+    results = []
+
+    class Recorded(pipeline.Forked):
+        def result(self):
+            results.append(super().result())
+            return results[-1]
+
+    class Failed(Recorded):
+        def result(self):
+            super().result()
+            return None
+
+    monkeypatch.delenv("OMP_NUM_THREADS", raising=False)
+    monkeypatch.setattr(pipeline, "Forked", Recorded)
+    serial = convexity_decomposition(dumbbell.points, dumbbell.normals, n_jobs=1, **FAST)
+    assert results == []
+    beside = convexity_decomposition(dumbbell.points, dumbbell.normals, **FAST)
+    assert len(results) == 1 and isinstance(results[0], pipeline._SampleGraph)
+    monkeypatch.setattr(pipeline, "Forked", Failed)
+    fallback = convexity_decomposition(dumbbell.points, dumbbell.normals, **FAST)
+    assert len(results) == 2
+    for other in (beside, fallback):
+        assert np.array_equal(other.labels, serial.labels)
+        assert np.array_equal(other.tree.parent, serial.tree.parent)
+        assert np.array_equal(other.membership, serial.membership)
+    monkeypatch.setenv("OMP_NUM_THREADS", "1")
+    convexity_decomposition(dumbbell.points, dumbbell.normals, **FAST)
+    assert len(results) == 2
 
 
 def test_every_left_out_point_finds_its_nearest_kept_point_near_or_far():

@@ -53,13 +53,15 @@ def _interruptible() -> None:
     signal.signal(signal.SIGINT, signal.SIG_DFL)
 
 
-def _kill_during(cloud: Path, out: Path, after: str, sig: int, *,
-                 workers: bool = False) -> tuple[int, str, list[int]]:
-    """Run a fuzzy decomposition, send ``sig`` to it once the line ``after`` is printed (and,
-    with ``workers``, once its worker processes run); return (status, stderr, processes left)."""
+def _kill_during(cloud: Path, out: Path, after: str, sig: int, *, workers: bool = False,
+                 method: tuple[str, ...] = ("--method", "fuzzy")) -> tuple[int, str, list[int]]:
+    """Run a decomposition (``method``: its arguments), send ``sig`` to it once the line ``after`` is
+    printed (and, with ``workers``, once its worker processes run); return (status, stderr, processes
+    left)."""
     env = dict(os.environ, PYTHONPATH=os.pathsep.join(sys.path))
-    run = subprocess.Popen([sys.executable, "-m", "pointparts", "-v", "decompose", str(cloud), "--method",
-                            "fuzzy", "-o", str(out / "parts.ply"), "--labels", str(out / "labels.txt")],
+    env.pop("OMP_NUM_THREADS", None)
+    run = subprocess.Popen([sys.executable, "-m", "pointparts", "-v", "decompose", str(cloud), *method,
+                            "-o", str(out / "parts.ply"), "--labels", str(out / "labels.txt")],
                            stderr=subprocess.PIPE, text=True, env=env, start_new_session=True,
                            preexec_fn=_interruptible)
     for line in run.stderr:
@@ -105,6 +107,21 @@ def test_kill_during_shortest_paths_leaves_no_worker(cloud, tmp_path, name):
     assert os.listdir(tmp_path) == []
     if name == "SIGTERM":
         assert err.strip().splitlines()[-1] == "pointparts: terminated"
+
+
+@pytest.mark.slow
+@pytest.mark.skipif(len(os.sched_getaffinity(0)) < 2, reason="the samples' graph is forked on 2+ cores")
+@pytest.mark.parametrize("name", ["SIGTERM", "SIGKILL"])
+def test_kill_while_the_samples_graph_is_built_beside_the_grid_leaves_no_process(cloud, tmp_path, name):
+    """The convexity method's forked process (the samples' graph, 2,500 samples here so that it
+    lasts about a second): SIGTERM ends the run with 143, SIGKILL of the parent takes it along."""
+    sig, expected = SIGNALS[name]
+    status, err, left = _kill_during(cloud, tmp_path, "pointparts: neighbours:", sig, workers=True,
+                                     method=("--set", "convexity.n_samples=2500"))
+    assert status == expected
+    assert "Traceback" not in err
+    assert left == []
+    assert os.listdir(tmp_path) == []
 
 
 def test_sigterm_during_a_write_leaves_nothing(tmp_path, monkeypatch, capsys):

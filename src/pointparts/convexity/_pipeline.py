@@ -18,13 +18,16 @@ from scipy.spatial import cKDTree
 from .._degenerate import flat_rank, plane_normal
 from .._validation import (
     MIN_POINTS,
+    check_int,
     check_normals,
     check_points,
     check_run,
     one_blas_thread,
     query_threads,
+    thread_count,
     unit_frame,
 )
+from .._workers import Forked, can_fork
 from ..errors import NotClosedError, PointpartsWarning
 from ..graph.boundary import _cut_band, fuzzy_band
 from ..graph.distance import _angular_distances, _chord_kinks, _chord_steps, _edge_distances
@@ -80,6 +83,13 @@ their centres are."""
 _STEP_NEIGHBOURS = 64
 """At most this many nearest points make a sample's centre for its steps (a query of the samples)."""
 
+_Occupancy = tuple[OccupancyGrid, np.ndarray, str]
+"""What :func:`_occupancy` finds: the grid, the normals to use with it, how it was made."""
+
+_FORKED_SAMPLES = 400
+"""Fewest samples whose graph is built in a forked process beside the grid: below, the fork and the
+pipe (10 ms) cost more than the graph's Dijkstra saves."""
+
 _BEHIND_ROWS = 65536
 """Rows of the cloud and its viewpoints :func:`_behind` reads at a time."""
 
@@ -112,6 +122,7 @@ def convexity_decomposition(
     boundary: str = "mincut",
     random_state: int | np.random.Generator | None = 0,
     viewpoint: Any = None,
+    n_jobs: int | None = -1,
     **changes: Any,
 ) -> Decomposition:
     """Decompose an oriented cloud into weakly convex parts; see :mod:`pointparts.convexity`.
@@ -135,6 +146,10 @@ def convexity_decomposition(
     viewpoint : (3,) or (n, 3) array-like, optional
         The sensor position (of the cloud, or of every point); a single view is carved along
         its rays (:mod:`pointparts.convexity.carving`), from a viewpoint estimated without it.
+    n_jobs : int or None, default=-1
+        1 or None: everything in this process; else (Linux, more than one core) the samples'
+        graph and geodesics are built in a forked process while the occupancy grid is made here.
+        The labels do not depend on it.
     **changes
         Options to change, by name (``n_samples=500``), applied to ``options``.
 
@@ -174,6 +189,7 @@ def convexity_decomposition(
     local, centre, scale = unit_frame(points)
     views = per_point_viewpoints(viewpoint, len(points))
     return run(local, normals, options, n_parts=n_parts, max_depth=max_depth, boundary=boundary, rng=rng,
+               n_jobs=check_int(n_jobs, name="n_jobs", allow_none=True),
                viewpoint=None if views is None else (views - centre) / scale)
 
 
@@ -184,8 +200,9 @@ def run(points: np.ndarray, normals: np.ndarray | None, options: ConvexityOption
         viewpoint: np.ndarray | None = None) -> Decomposition:
     """The method on valid input in the unit frame (the registry's entry; see :class:`pointparts.Method`).
 
-    ``n_jobs`` and ``colors`` are not read: the method has no parallel stage and no colour cue;
-    BLAS runs on one thread (:func:`.._validation.one_blas_thread`).
+    ``n_jobs`` other than 1 or None: the samples' graph is built in a forked process while the
+    grid is made (:func:`_beside_samples`); the labels do not depend on it. ``colors`` is not
+    read: the method has no colour cue. BLAS runs on one thread (:func:`.._validation.one_blas_thread`).
     ``viewpoint`` (n, 3), the sensor position of every point, or None: a cloud that encloses
     no volume is carved along its sensor rays (:mod:`.carving`), from these viewpoints or
     from one estimated (viewpoints with points on every side of them are not used, with a warning).
@@ -211,8 +228,9 @@ def run(points: np.ndarray, normals: np.ndarray | None, options: ConvexityOption
         if not _one_view(points[keep], None if viewpoint is None else viewpoint[keep]):
             read = _Reading.of(points, normals, viewpoint, keep, stage)
             with stage("occupancy grid"):
-                found = _occupancy(read.points, read.normals, read.viewpoint, options, trial,
-                                   read.near.distances, closed_only=True)
+                found, ahead = _beside_samples(lambda: _occupancy(
+                    read.points, read.normals, read.viewpoint, options, trial, read.near.distances,
+                    closed_only=True), read, options, n_jobs)
             if found is None:
                 log.debug("convexity: %d points do not close the cloud without a leak: read %d",
                           len(read.points), min(len(points), options.max_points))
@@ -222,15 +240,19 @@ def run(points: np.ndarray, normals: np.ndarray | None, options: ConvexityOption
         keep = random_subset(points, options.max_points, rng) if len(points) > options.max_points else None
         read = _Reading.of(points, normals, viewpoint, keep, stage)
         with stage("occupancy grid"):
-            found = _occupancy(read.points, read.normals, read.viewpoint, options, rng, read.near.distances)
+            found, ahead = _beside_samples(lambda: _occupancy(
+                read.points, read.normals, read.viewpoint, options, rng, read.near.distances),
+                read, options, n_jobs)
     grid, normals, occupancy = found
     points, near, keep = read.points, read.near, read.keep
     if keep is not None:
         log.debug("convexity: %d of the %d points read, the others labelled by their nearest", len(points),
                   len(all_points))
     with stage("lines of sight"):
-        samples = _Samples.build(points, normals, grid, options,
-                                 near=near if occupancy.startswith(_CARVED) else None)
+        carved = occupancy.startswith(_CARVED)
+        if ahead is None or carved or normals is not read.normals:  # not forked, steps, turned normals
+            ahead = _SampleGraph.build(points, normals, options, near=near if carved else None)
+        samples = _Samples.of(ahead, grid)
     with stage("pieces and merges"):
         pieces, merge, k = _pieces_and_merges(samples, grid, options, n_parts, rng, occupancy,
                                               read.given_normals)
@@ -250,9 +272,34 @@ def run(points: np.ndarray, normals: np.ndarray | None, options: ConvexityOption
         return result.carried_to(all_points, all_normals, keep, nearest=near.nearest(all_points, keep))
 
 
+def _beside_samples(occupy: Callable[[], _Occupancy | None], read: _Reading, options: ConvexityOptions,
+                    n_jobs: int | None) -> tuple[_Occupancy | None, _SampleGraph | None]:
+    """``occupy()`` (:func:`_occupancy`) and its grid's clearance here, while a forked process builds the
+    samples' graph from the points and normals read; or ``occupy()`` alone, and None for the graph,
+    when ``n_jobs`` is 1 or None, on one core (``OMP_NUM_THREADS=1``), where no process may be forked
+    (:func:`.._workers.can_fork`), for fewer than ``_FORKED_SAMPLES`` samples, or with viewpoints
+    (a single view's grid turns its normals to the sensor). None too when the process fails.
+
+    The two do not depend on each other, and both hold the interpreter's lock (libigl's winding
+    numbers, the distance transform, scipy's Dijkstra), so that threads would take turns. The
+    samples draw nothing from the random stream the grid reads: the labels are the same either way.
+    """
+    if (n_jobs in (None, 1) or thread_count() < 2 or not can_fork() or read.viewpoint is not None
+            or min(options.n_samples, len(read.points)) < _FORKED_SAMPLES):
+        return occupy(), None
+    with Forked(_SampleGraph.build, read.points, read.normals, options) as child:
+        found = occupy()
+        if found is not None:
+            _ = found[0].clearance  # cached on the grid, while the samples' Dijkstra runs
+        graph = child.result()
+    if graph is None:
+        log.debug("convexity: the process building the samples' graph failed: built here")
+    return found, graph
+
+
 def _occupancy(points: np.ndarray, normals: np.ndarray, viewpoint: np.ndarray | None,
                options: ConvexityOptions, rng: np.random.Generator, distances: np.ndarray | None = None, *,
-               closed_only: bool = False) -> tuple[OccupancyGrid, np.ndarray, str] | None:
+               closed_only: bool = False) -> _Occupancy | None:
     """The occupancy grid, the normals to use with it, and how it was made (``distances``: the
     points' sorted distances to their nearest points, for the winding-number or carved grid).
     ``closed_only``: the winding-number grid when it is closed without a leak, else None.
@@ -423,27 +470,25 @@ class _Neighbours:
 
 
 @dataclass(frozen=True)
-class _Samples:
-    """Farthest-point samples with their visibility, graph, distances and creases."""
+class _SampleGraph:
+    """Farthest-point samples with their graph, distances and creases: all that needs no grid."""
 
     index: np.ndarray  # (s,) into the points
     points: np.ndarray  # (s, 3)
     normals: np.ndarray  # (s, 3)
-    visibility: np.ndarray  # (s, s) bool
     graph: csr_array  # (s, s) undirected k-NN graph
     distances: np.ndarray  # (s, s) geodesic-plus-angular
     crease: csr_array  # (s, s) angular distance on concave edges
 
     @classmethod
-    def build(cls, points: np.ndarray, normals: np.ndarray, grid: OccupancyGrid, options: ConvexityOptions,
-              near: _Neighbours | None = None) -> _Samples:
+    def build(cls, points: np.ndarray, normals: np.ndarray, options: ConvexityOptions,
+              near: _Neighbours | None = None) -> _SampleGraph:
         """The samples of the points (n, 3) and normals (n, 3). ``near``, the points' neighbours, on a
         grid carved from viewpoints, whose hidden risers leave steps in the samples' graph
         (:func:`..graph.distance._chord_steps`, each sample's centre the mean of its nearest points,
         ``_STEP_SAMPLES`` samples' worth); None: no steps."""
         index = _farthest_point_samples(points, min(options.n_samples, len(points)))
         sp, sn = points[index], normals[index]
-        vis = _visibility_matrix(grid, sp)
         graph = symmetrize(_knn_graph(sp, _GRAPH_NEIGHBOURS))
         kinks = None if options.min_kink is None else _chord_kinks(graph, index, points, normals,
                                                                  floor=options.min_kink)
@@ -458,7 +503,19 @@ class _Samples:
         edges = _edge_distances(graph, sp, sn, delta=options.geodesic_weight, kinks=kinks)
         dist = geodesic_distances(symmetrize(edges.weights))
         crease = symmetrize(csr_array(edges.angular.multiply(edges.concave)))
-        return cls(index, sp, sn, vis, graph, dist, crease)
+        return cls(index, sp, sn, graph, dist, crease)
+
+
+@dataclass(frozen=True)
+class _Samples(_SampleGraph):
+    """The samples' graph with their visibility."""
+
+    visibility: np.ndarray  # (s, s) bool
+
+    @classmethod
+    def of(cls, graph: _SampleGraph, grid: OccupancyGrid) -> _Samples:
+        """The samples of ``graph`` and which of them see each other through ``grid``."""
+        return cls(**vars(graph), visibility=_visibility_matrix(grid, graph.points))
 
 
 def _pieces_and_merges(samples: _Samples, grid: OccupancyGrid, options: ConvexityOptions, n_parts: int | None,
