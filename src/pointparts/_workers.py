@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import contextlib
 import ctypes
+import logging
 import multiprocessing
 import os
 import signal
@@ -123,8 +124,15 @@ class Forked:
 
 
 def _send_result(send: Connection, parent: int, function: Callable[..., Any], args: tuple[Any, ...]) -> None:
-    """The forked process: ``function(*args)`` sent as (True, value), or (False, None) if it raised."""
+    """The forked process: ``function(*args)`` sent as (True, value), or (False, None) if it raised.
+
+    It writes to no stream, logs and warns nothing, and ends by ``os._exit``, without the interpreter's exit
+    (which flushes ``sys.stderr``): a progress bar's thread in the parent may hold the lock of what
+    ``sys.stderr`` writes to at the fork, and that copy of the lock is never released here.
+    """
     die_with_parent(parent)
+    logging.disable(logging.CRITICAL)
+    warnings.simplefilter("ignore")
     try:
         value = function(*args)
     except Exception:
@@ -136,3 +144,4 @@ def _send_result(send: Connection, parent: int, function: Callable[..., Any], ar
             send.send((False, None))
     finally:
         send.close()
+        os._exit(0)

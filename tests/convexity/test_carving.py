@@ -10,7 +10,9 @@ import trimesh
 from scipy.spatial import cKDTree
 
 from pointparts import ConvexityOptions, datasets, decompose
-from pointparts.convexity import carving
+from pointparts._validation import thread_count
+from pointparts._workers import can_fork
+from pointparts.convexity import _pipeline, carving
 from pointparts.convexity._pipeline import _BEHIND_ROWS, _behind, _Neighbours
 from pointparts.convexity.carving import (
     assign_viewpoints,
@@ -263,3 +265,32 @@ def test_a_shoulder_whose_riser_the_view_hides_cuts_the_shaft(noise):
     assert cut.params["occupancy"].startswith("carved from")
     assert whole.n_parts == 1
     assert cut.n_parts == 2 and rand_index_error(cut.labels, upper.astype(int)) < 0.01
+
+
+@pytest.mark.skipif(not can_fork() or thread_count() < 2, reason="the graph is forked on Linux, on 2+ cores")
+def test_a_single_views_graph_built_beside_its_grid_has_its_steps(monkeypatch):
+    """A single view from its viewpoint: the graph built in a forked process while the grid is carved
+    takes the normals turned to the sensor and the steps over the hidden riser, so the shaft splits
+    at its shoulder as with n_jobs=1. Without the viewpoint the grid is carved from an estimated one,
+    which the fork did not foresee: that graph is dropped and this process builds its own."""
+    results = []
+
+    class Recorded(_pipeline.Forked):
+        def result(self):
+            results.append(super().result())
+            return results[-1]
+
+    monkeypatch.delenv("OMP_NUM_THREADS", raising=False)
+    monkeypatch.setattr(_pipeline, "Forked", Recorded)
+    profile = np.array([[0, 0], [0.9, 0], [0.9, 1], [1, 1], [1, 2], [0, 2]])
+    shaft = trimesh.creation.revolve(profile, sections=64)
+    viewpoint = np.array([0.0, -7.0, 3.5])
+    shot = scan_mesh(shaft.vertices, shaft.faces, 12000, viewpoint=viewpoint, random_state=0)
+    serial = decompose(shot.points, shot.normals, viewpoint=viewpoint, n_jobs=1)
+    assert results == []
+    beside = decompose(shot.points, shot.normals, viewpoint=viewpoint)
+    assert len(results) == 1 and isinstance(results[0], _pipeline._SampleGraph)
+    assert beside.n_parts == 2 and np.array_equal(beside.labels, serial.labels)
+    estimated = decompose(shot.points, shot.normals)
+    assert estimated.params["occupancy"] == "carved from an estimated viewpoint" and len(results) == 1
+    assert np.array_equal(estimated.labels, decompose(shot.points, shot.normals, n_jobs=1).labels)

@@ -249,9 +249,9 @@ def run(points: np.ndarray, normals: np.ndarray | None, options: ConvexityOption
         log.debug("convexity: %d of the %d points read, the others labelled by their nearest", len(points),
                   len(all_points))
     with stage("lines of sight"):
-        carved = occupancy.startswith(_CARVED)
-        if ahead is None or carved or normals is not read.normals:  # not forked, steps, turned normals
-            ahead = _SampleGraph.build(points, normals, options, near=near if carved else None)
+        if ahead is None:
+            ahead = _SampleGraph.build(points, normals, options,
+                                       near=near if occupancy.startswith(_CARVED) else None)
         samples = _Samples.of(ahead, grid)
     with stage("pieces and merges"):
         pieces, merge, k = _pieces_and_merges(samples, grid, options, n_parts, rng, occupancy,
@@ -275,22 +275,30 @@ def run(points: np.ndarray, normals: np.ndarray | None, options: ConvexityOption
 def _beside_samples(occupy: Callable[[], _Occupancy | None], read: _Reading, options: ConvexityOptions,
                     n_jobs: int | None) -> tuple[_Occupancy | None, _SampleGraph | None]:
     """``occupy()`` (:func:`_occupancy`) and its grid's clearance here, while a forked process builds the
-    samples' graph from the points and normals read; or ``occupy()`` alone, and None for the graph,
-    when ``n_jobs`` is 1 or None, on one core (``OMP_NUM_THREADS=1``), where no process may be forked
-    (:func:`.._workers.can_fork`), for fewer than ``_FORKED_SAMPLES`` samples, or with viewpoints
-    (a single view's grid turns its normals to the sensor). None too when the process fails.
+    samples' graph from the points read and the normals the grid will use; or ``occupy()`` alone,
+    and None for the graph, when ``n_jobs`` is 1 or None, on one core (``OMP_NUM_THREADS=1``), where
+    no process may be forked (:func:`.._workers.can_fork`) or for fewer than ``_FORKED_SAMPLES``
+    samples. None too when the process fails, or when the grid took other normals than foreseen
+    (a single view from its viewpoint is carved with its normals facing the sensor and steps in its
+    graph; anything else keeps the normals as read, unless it is carved after all).
 
     The two do not depend on each other, and both hold the interpreter's lock (libigl's winding
     numbers, the distance transform, scipy's Dijkstra), so that threads would take turns. The
     samples draw nothing from the random stream the grid reads: the labels are the same either way.
     """
-    if (n_jobs in (None, 1) or thread_count() < 2 or not can_fork() or read.viewpoint is not None
+    if (n_jobs in (None, 1) or thread_count() < 2 or not can_fork()
             or min(options.n_samples, len(read.points)) < _FORKED_SAMPLES):
         return occupy(), None
-    with Forked(_SampleGraph.build, read.points, read.normals, options) as child:
+    one_view = _one_view(read.points, read.viewpoint)
+    normals = orient_towards(read.points, read.normals, read.viewpoint) if one_view else read.normals
+    with Forked(_SampleGraph.build, read.points, normals, options, read.near if one_view else None) as child:
         found = occupy()
-        if found is not None:
-            _ = found[0].clearance  # cached on the grid, while the samples' Dijkstra runs
+        if found is None:
+            return None, None
+        grid, used, how = found
+        if how.startswith(_CARVED) != one_view or not np.array_equal(used, normals):
+            return found, None  # the process is killed on the way out
+        _ = grid.clearance  # cached on the grid, while the samples' Dijkstra runs
         graph = child.result()
     if graph is None:
         log.debug("convexity: the process building the samples' graph failed: built here")
