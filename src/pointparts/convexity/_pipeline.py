@@ -86,9 +86,10 @@ _STEP_NEIGHBOURS = 64
 _Occupancy = tuple[OccupancyGrid, np.ndarray, str]
 """What :func:`_occupancy` finds: the grid, the normals to use with it, how it was made."""
 
-_FORKED_SAMPLES = 400
-"""Fewest samples whose graph is built in a forked process beside the grid: below, the fork and the
-pipe (10 ms) cost more than the graph's Dijkstra saves."""
+_FORKED_SAMPLES = 200
+"""Fewest samples whose graph is built in a forked process beside the grid. The fork saved 0.015 s
+at 200 samples (a 4000-point dumbbell, in process), 0.041 s at 400, 0.128 s at 800; fewer samples'
+graphs cost about what the fork and the pipe do (docs/PERFORMANCE.md, "Thirty-first session")."""
 
 _BEHIND_ROWS = 65536
 """Rows of the cloud and its viewpoints :func:`_behind` reads at a time."""
