@@ -8,6 +8,7 @@ import warnings
 from collections.abc import Callable
 from contextlib import nullcontext
 from dataclasses import asdict, dataclass, replace
+from functools import cached_property
 from typing import Any
 
 import numpy as np
@@ -231,7 +232,7 @@ def run(points: np.ndarray, normals: np.ndarray | None, options: ConvexityOption
             with stage("occupancy grid"):
                 found, ahead = _beside_samples(lambda: _occupancy(
                     read.points, read.normals, read.viewpoint, options, trial, read.near.distances,
-                    closed_only=True), read, options, n_jobs)
+                    closed_only=True, hidden=read.hidden), read, options, n_jobs)
             if found is None:
                 log.debug("convexity: %d points do not close the cloud without a leak: read %d",
                           len(read.points), min(len(points), options.max_points))
@@ -242,8 +243,8 @@ def run(points: np.ndarray, normals: np.ndarray | None, options: ConvexityOption
         read = _Reading.of(points, normals, viewpoint, keep, stage)
         with stage("occupancy grid"):
             found, ahead = _beside_samples(lambda: _occupancy(
-                read.points, read.normals, read.viewpoint, options, rng, read.near.distances),
-                read, options, n_jobs)
+                read.points, read.normals, read.viewpoint, options, rng, read.near.distances,
+                hidden=read.hidden), read, options, n_jobs)
     grid, normals, occupancy = found
     points, near, keep = read.points, read.near, read.keep
     if keep is not None:
@@ -290,7 +291,7 @@ def _beside_samples(occupy: Callable[[], _Occupancy | None], read: _Reading, opt
     if (n_jobs in (None, 1) or thread_count() < 2 or not can_fork()
             or min(options.n_samples, len(read.points)) < _FORKED_SAMPLES):
         return occupy(), None
-    one_view = _one_view(read.points, read.viewpoint)
+    one_view = read.hidden <= _MAX_HIDDEN
     normals = orient_towards(read.points, read.normals, read.viewpoint) if one_view else read.normals
     with Forked(_SampleGraph.build, read.points, normals, options, read.near if one_view else None) as child:
         found = occupy()
@@ -308,10 +309,11 @@ def _beside_samples(occupy: Callable[[], _Occupancy | None], read: _Reading, opt
 
 def _occupancy(points: np.ndarray, normals: np.ndarray, viewpoint: np.ndarray | None,
                options: ConvexityOptions, rng: np.random.Generator, distances: np.ndarray | None = None, *,
-               closed_only: bool = False) -> _Occupancy | None:
+               closed_only: bool = False, hidden: float | None = None) -> _Occupancy | None:
     """The occupancy grid, the normals to use with it, and how it was made (``distances``: the
     points' sorted distances to their nearest points, for the winding-number or carved grid).
     ``closed_only``: the winding-number grid when it is closed without a leak, else None.
+    ``hidden``: :func:`_hidden_given` of the points and their viewpoint, when known already.
 
     Points on a plane are a plate (:func:`.carving.plate_grid`), their normals turned to one side.
     A single view from a given viewpoint (almost no point hidden from it) is carved along its
@@ -327,9 +329,10 @@ def _occupancy(points: np.ndarray, normals: np.ndarray, viewpoint: np.ndarray | 
         grid = _plate_grid(points, distances, resolution=options.resolution)
         side = plane_normal(points)
         return grid, normals * np.where(normals @ side < 0, -1.0, 1.0)[:, None], _PLATE
-    hidden = 1.0
-    if viewpoint is not None:
-        hidden = _hidden_given(points, viewpoint)
+    if viewpoint is None:
+        hidden = 1.0
+    else:
+        hidden = _hidden_given(points, viewpoint) if hidden is None else hidden
         single, source = viewpoint, f"{_CARVED} the given viewpoint"
     if viewpoint is None or hidden > _MAX_HIDDEN:
         grid = _occupancy_grid(points, normals, resolution=options.resolution, rng=rng,
@@ -393,6 +396,12 @@ class _Reading:
     viewpoint: np.ndarray | None  # (m, 3)
     near: _Neighbours  # of ``points``
     isolated: int  # points left out as isolated
+
+    @cached_property
+    def hidden(self) -> float:
+        """Share of the points hidden from their viewpoint when they have one (:func:`_hidden_given`),
+        else 1: what :func:`_occupancy` and :func:`_beside_samples` both read."""
+        return 1.0 if self.viewpoint is None else _hidden_given(self.points, self.viewpoint)
 
     @classmethod
     def of(cls, points: np.ndarray, normals: np.ndarray | None, viewpoint: np.ndarray | None,
@@ -682,14 +691,14 @@ def _boundary_band(points: np.ndarray, sample_points: np.ndarray, graph: csr_arr
     """The points (n, 3) near a boundary between parts, and the part across it.
 
     A point is on the band when a sample of another part, at most two steps from its own sample
-    in the samples' ``graph`` (s, s), is less than ``_BAND_WIDTH`` sample spacings (the graph's
-    median edge) farther from the point than its own sample (``sample_points`` (s, 3), ``patch``
-    (n,) each point's); the part across (``sample_part`` (s,)) is that of the nearest such sample.
+    in the samples' ``graph`` (s, s, its edges' lengths), is less than ``_BAND_WIDTH`` sample
+    spacings (the graph's median edge) farther from the point than its own sample
+    (``sample_points`` (s, 3), ``patch`` (n,) each point's); the part across (``sample_part``
+    (s,)) is that of the nearest such sample.
     Returns (n,) bool and (n,) int64 (a point's own part off the band).
     """
     s = len(sample_part)
-    rows = np.repeat(np.arange(s), np.diff(graph.indptr))
-    spacing = float(np.median(np.linalg.norm(sample_points[rows] - sample_points[graph.indices], axis=1)))
+    spacing = float(np.median(graph.data))
     step = csr_array((np.ones(graph.nnz), graph.indices, graph.indptr), shape=graph.shape)
     reach = csr_array(step @ step + step)  # the samples within two steps
     reach.sort_indices()
