@@ -4,7 +4,6 @@ from __future__ import annotations
 
 import multiprocessing
 import os
-from concurrent.futures import ProcessPoolExecutor
 
 import numpy as np
 from scipy.sparse import csr_array
@@ -43,6 +42,8 @@ def _all_rows(graph: csr_array, sources: np.ndarray, dtype: type, n_jobs: int | 
     workers = _n_workers(n_jobs, len(sources))
     if workers == 1:
         return _shortest_paths(graph, sources, dtype)
+    from concurrent.futures import ProcessPoolExecutor  # 11 ms to import: only for the pool
+
     parts = np.array_split(sources, workers)
     pool = ProcessPoolExecutor(workers, mp_context=multiprocessing.get_context("fork"),
                                initializer=die_with_parent, initargs=(os.getpid(),))
