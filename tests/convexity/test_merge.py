@@ -305,6 +305,34 @@ def test_a_wide_boundary_skips_the_thickness_test():
         MergeRule(wide_neck=-1.0)
 
 
+def test_a_crease_free_merge_needs_a_boundary_as_wide_as_a_rim():
+    """Two halves of nine samples, blind to each other, uncreased between them (crease free).
+
+    Joined by the one edge 8–9 they cross 2 / (2 · √9) = 1/3 edge per square root of a half's
+    samples (``n_edges`` counts the edge from both ends): they merge with no ``crease_free_width``
+    and at 0.3, not at 0.5 (a part grown smoothly from another along a narrow neck). Joined by
+    the nine edges of a 3 × 3 band (the two sides of a wall along its rim) they cross 3: they
+    merge at 3, not at 3.5. A weakly convex union is not tested: the narrow halves merge when they
+    see each other.
+    """
+    blind = np.kron(np.eye(2, dtype=bool), np.ones((9, 9), bool))
+    two = np.repeat([0, 1], 9)
+    narrow = _chain(18)
+    rows, cols = np.meshgrid([6, 7, 8], [9, 10, 11], indexing="ij")
+    band = csr_array((np.ones(9), (rows.ravel(), cols.ravel())), shape=(18, 18))
+    wide = csr_array(((narrow + band + band.T) > 0).astype(float))
+    smooth = csr_array((18, 18))
+    rule = MergeRule(crease_free_visibility=None)
+    for graph, width, n_auto in ((narrow, None, 1), (narrow, 0.3, 1), (narrow, 0.5, 2),
+                                 (wide, 3.0, 1), (wide, 3.5, 2)):
+        tree = merge_pieces(two, blind, graph, smooth, replace(rule, crease_free_width=width))
+        assert tree.n_auto == n_auto, (graph is wide, width)
+    sighted = np.ones((18, 18), dtype=bool)
+    assert merge_pieces(two, sighted, narrow, smooth, replace(rule, crease_free_width=3.5)).n_auto == 1
+    with pytest.raises(InvalidInputError, match="crease_free_width"):
+        MergeRule(crease_free_width=-1.0)
+
+
 def test_a_cut_round_the_whole_girth_merges_below_tau():
     """Two halves of nine samples that see 70 of their 81 pairs across (0.864, below τ 0.9),
     gently creased (0.05, between ``crease_free`` and κ) along the nine edges of a 3 × 3 band

@@ -80,6 +80,12 @@ class ConvexityOptions(MethodOptions):
                                 "edges of the samples' graph a boundary crosses, per square root of the two "
                                 "parts' geometric mean of samples, for girth_visibility (counted as for "
                                 "wide_neck)")
+    crease_free_width: float | None = option(
+        2.0, Interval(float, 0.0, allow_none=True),
+        "edges of the samples' graph a crease-free merge that is not weakly convex must cross, per square "
+        "root of the two parts' geometric mean of samples (counted as for wide_neck): two sides of a wall "
+        "meet along its rim, a part that grows smoothly from another along a narrow neck; not on a scan "
+        "carved from its viewpoints (shadows narrow the boundaries of one surface's pieces); none: no floor")
     crease_free_ratio: float | None = option(
         3.0, Interval(float, 1.0, allow_none=True),
         "boundaries creased less than this multiple of the crease inside the two parts (at most "
@@ -126,4 +132,4 @@ class ConvexityOptions(MethodOptions):
                          wrinkle_visibility=self.wrinkle_visibility,
                          crease_free_visibility=self.crease_free_visibility,
                          girth_visibility=self.girth_visibility, girth_ratio=self.girth_ratio,
-                         girth_width=self.girth_width)
+                         girth_width=self.girth_width, crease_free_width=self.crease_free_width)

@@ -549,7 +549,8 @@ def _pieces_and_merges(samples: _Samples, grid: OccupancyGrid, options: Convexit
     reads ``crease_free`` as the crease of a crumpled surface. On a carved scan the merges
     past the automatic count go by score alone (``MergeRule.size_power`` 0: shadows, not parts,
     keep the large pieces of one surface apart there), and for the same reason a crease-free
-    merge needs no visible pairs (``crease_free_visibility``); with ``given_normals`` a merge
+    merge needs no visible pairs (``crease_free_visibility``) nor a wide boundary
+    (``crease_free_width``); with ``given_normals`` a merge
     along a wide boundary skips the thickness test there (``wide_neck``: the radii are the
     depths of shadows; estimated normals smooth the creases that keep such a boundary apart).
     """
@@ -562,7 +563,7 @@ def _pieces_and_merges(samples: _Samples, grid: OccupancyGrid, options: Convexit
     if occupancy == _PLATE:
         rule = replace(rule, crease_free=0.0, crease_free_ratio=None, wrinkle_visibility=None)
     if occupancy.startswith(_CARVED):
-        rule = replace(rule, size_power=0.0, crease_free_visibility=None,
+        rule = replace(rule, size_power=0.0, crease_free_visibility=None, crease_free_width=None,
                        wide_neck=options.wide_neck if given_normals else None)
     visible = samples.visibility.astype(np.float64)  # once for every run's tables
     runs, parts = [], []

@@ -243,6 +243,11 @@ class MergeRule:
         The largest ratio (≥ 1) of the two clusters' radii for ``girth_visibility``.
     girth_width : float, default=3.5
         The boundary's width for ``girth_visibility``, counted as for ``wide_neck``.
+    crease_free_width : float or None, default=None
+        Edges of the samples' graph the boundary of a crease-free merge that is not weakly convex
+        must cross, per square root of the two clusters' geometric mean of samples (counted as
+        for ``wide_neck``): two sides of a wall meet along its rim, a part grows smoothly from
+        another along a narrow neck. None: no floor.
     size_power : float, default=0.25
         The power of the sizes in that order past :attr:`MergeTree.n_auto` (0 to 1
         cross-validated with the people's counts: docs/CONVEXITY.md, "Sixteenth session"); 0:
@@ -266,6 +271,7 @@ class MergeRule:
     girth_visibility: float | None = None
     girth_ratio: float = 1.25
     girth_width: float = 3.5
+    crease_free_width: float | None = None
 
     def __post_init__(self) -> None:
         check_float(self.tau, name="tau", low=0.0, high=1.0)
@@ -279,6 +285,8 @@ class MergeRule:
         check_float(self.girth_ratio, name="girth_ratio", low=1.0)
         if self.wide_neck is not None:
             check_float(self.wide_neck, name="wide_neck", low=0.0)
+        if self.crease_free_width is not None:
+            check_float(self.crease_free_width, name="crease_free_width", low=0.0)
         for name in ("wrinkle_visibility", "crease_free_visibility", "girth_visibility"):
             if getattr(self, name) is not None:
                 check_float(getattr(self, name), name=name, low=0.0, high=1.0)
@@ -350,13 +358,15 @@ class _MergeState:
             uncreased |= crease < rule.crease_free_ratio * np.minimum(inner, rule.crease_free)
         if rule.crease_free_visibility is not None:
             uncreased &= union >= rule.crease_free_visibility
+        root = np.sqrt(np.sqrt(np.outer(size, size)))  # n_edges counts every edge from both ends
+        if rule.crease_free_width is not None:
+            uncreased &= n_edges >= 2.0 * rule.crease_free_width * root
         if rule.thickness_ratio is not None:
             mean_log = self.log_radius[ids] / size
             ratio = np.abs(mean_log[:, None] - mean_log[None, :])
             free_ratio = rule.crease_free_thickness_ratio or rule.thickness_ratio
             untested = every_pair >= SOLID
             smooth_untested = untested
-            root = np.sqrt(np.sqrt(np.outer(size, size)))  # n_edges counts every edge from both ends
             if rule.wide_neck is not None:
                 wide = n_edges >= 2.0 * rule.wide_neck * root
                 smooth_untested = untested | (wide & (crease < rule.crease_free))
