@@ -127,13 +127,14 @@ def test_size_order_merges_a_small_piece_first_below_the_automatic_count():
 
 def test_a_carved_scan_orders_its_forced_merges_by_score(dumbbell, flat_plane, monkeypatch):
     """The merges past the automatic count weigh the sizes on a closed cloud, not on a carved one,
-    and only a carved one with its normals given skips the thickness test across a wide boundary."""
+    only a carved one with its normals given skips the thickness test across a wide boundary, and
+    only a closed one asks a crease-free merge for a wide boundary."""
     from pointparts.convexity import _pipeline
 
     powers = []
 
     def recording(*args, **kwargs):
-        powers.append((args[4].size_power, args[4].wide_neck))
+        powers.append((args[4].size_power, args[4].wide_neck, args[4].crease_free_width))
         return merge_pieces(*args, **kwargs)
 
     monkeypatch.setattr(_pipeline, "merge_pieces", recording)
@@ -144,8 +145,10 @@ def test_a_carved_scan_orders_its_forced_merges_by_score(dumbbell, flat_plane, m
     assert carved.params["occupancy"].startswith("carved from")
     unoriented = decompose(dome, method=ConvexityOptions(**FAST, n_runs=1))  # estimated normals: no wide neck
     assert unoriented.params["occupancy"].startswith("carved from")
-    assert powers == [(MergeRule().size_power, None), (0.0, ConvexityOptions().wide_neck), (0.0, None)]
-    assert MergeRule().size_power > 0 and ConvexityOptions().wide_neck is not None
+    width = ConvexityOptions().crease_free_width
+    assert powers == [(MergeRule().size_power, None, width), (0.0, ConvexityOptions().wide_neck, None),
+                      (0.0, None, None)]
+    assert MergeRule().size_power > 0 and ConvexityOptions().wide_neck is not None and width is not None
 
 
 def test_size_order_leaves_the_automatic_parts_alone(dumbbell):
