@@ -235,7 +235,7 @@ def test_ctrl_c_leaves_no_partial_output_and_resume_finishes(folder, tmp_path):
 @pytest.mark.slow
 def test_a_worker_that_dies_fails_its_file_and_the_rest_go_on(client, tmp_path):
     src = tmp_path / "in"
-    _write_cloud(src / "a_big.xyz", 0, n=30000)
+    _write_cloud(src / "a_big.xyz", 0, n=100_000)  # about a second's work on a fast machine
     for i in range(4):
         _write_cloud(src / f"small{i}.xyz", i)
     pids = client.run(os.getpid)
@@ -244,7 +244,7 @@ def test_a_worker_that_dies_fails_its_file_and_the_rest_go_on(client, tmp_path):
         for _ in range(600):
             for address, keys in client.processing().items():
                 if any(str(k).endswith("-0") for k in keys):
-                    time.sleep(1.0)
+                    time.sleep(0.3)  # inside its work (30,000 points were done within 1 s here)
                     os.kill(pids[address], signal.SIGKILL)
                     return
             time.sleep(0.1)
