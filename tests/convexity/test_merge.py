@@ -36,6 +36,16 @@ def _chain(n: int) -> csr_array:
     return csr_array(g + g.T)
 
 
+def _halves_joined() -> tuple[csr_array, csr_array, csr_array]:
+    """Two halves of nine samples on a chain (0–8 and 9–17): the chain, which joins them by the one
+    edge 8–9; a 3 × 3 band of edges from 6–8 to 9–11 (one direction; 8–9 among them); and the chain
+    with the band, which joins them by nine edges."""
+    narrow = _chain(18)
+    rows, cols = np.meshgrid([6, 7, 8], [9, 10, 11], indexing="ij")
+    band = csr_array((np.ones(9), (rows.ravel(), cols.ravel())), shape=(18, 18))
+    return narrow, band, csr_array(((narrow + band + band.T) > 0).astype(float))
+
+
 def test_over_segment_follows_visibility_blocks():
     vis = np.kron(np.eye(3, dtype=bool), np.ones((6, 6), bool))
     dist = np.abs(np.subtract.outer(np.arange(18.0), np.arange(18.0)))
@@ -276,10 +286,7 @@ def test_a_wide_boundary_skips_the_thickness_test():
     blind = np.kron(np.eye(2, dtype=bool), np.ones((9, 9), bool))
     two = np.repeat([0, 1], 9)
     radius = np.repeat([3.0, 1.0], 9)
-    narrow = _chain(18)
-    rows, cols = np.meshgrid([6, 7, 8], [9, 10, 11], indexing="ij")
-    band = csr_array((np.ones(9), (rows.ravel(), cols.ravel())), shape=(18, 18))
-    wide = csr_array(((narrow + band + band.T) > 0).astype(float))
+    narrow, band, wide = _halves_joined()
     smooth = csr_array((18, 18))
     rule = MergeRule(crease_free=0.02, thickness_ratio=2.0, crease_free_thickness_ratio=1.5,
                      crease_free_visibility=None)
@@ -320,10 +327,7 @@ def test_a_crease_free_merge_needs_a_boundary_as_wide_as_a_rim():
     """
     blind = np.kron(np.eye(2, dtype=bool), np.ones((9, 9), bool))
     two = np.repeat([0, 1], 9)
-    narrow = _chain(18)
-    rows, cols = np.meshgrid([6, 7, 8], [9, 10, 11], indexing="ij")
-    band = csr_array((np.ones(9), (rows.ravel(), cols.ravel())), shape=(18, 18))
-    wide = csr_array(((narrow + band + band.T) > 0).astype(float))
+    narrow, _, wide = _halves_joined()
     smooth = csr_array((18, 18))
     rule = MergeRule(crease_free_visibility=None)
     for graph, width, n_auto in ((narrow, None, 1), (narrow, 0.3, 1), (narrow, 0.5, 2),
@@ -351,9 +355,7 @@ def test_a_cut_round_the_whole_girth_merges_below_tau():
     across = np.zeros((9, 9), bool)
     across.flat[:70] = True
     vis[:9, 9:], vis[9:, :9] = across, across.T
-    rows, cols = np.meshgrid([6, 7, 8], [9, 10, 11], indexing="ij")
-    band = csr_array((np.ones(9), (rows.ravel(), cols.ravel())), shape=(18, 18))
-    graph = csr_array(((_chain(18) + band + band.T) > 0).astype(float))
+    _, band, graph = _halves_joined()
     cut = (band + band.T).toarray()
     gentle, sharp = csr_array(0.05 * cut), csr_array(0.5 * cut)
     even, uneven = np.ones(18), np.repeat([1.5, 1.0], 9)
