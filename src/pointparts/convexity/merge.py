@@ -358,9 +358,15 @@ class _MergeState:
             uncreased |= crease < rule.crease_free_ratio * np.minimum(inner, rule.crease_free)
         if rule.crease_free_visibility is not None:
             uncreased &= union >= rule.crease_free_visibility
-        root = np.sqrt(np.sqrt(np.outer(size, size)))  # n_edges counts every edge from both ends
+        root = np.sqrt(np.sqrt(np.outer(size, size)))
+
+        def wider_than(width: float) -> np.ndarray:
+            """Pairs whose boundary crosses at least ``width`` edges per square root of the two
+            clusters' geometric mean of samples (``n_edges`` counts every edge from both ends)."""
+            return n_edges >= 2.0 * width * root
+
         if rule.crease_free_width is not None:
-            uncreased &= n_edges >= 2.0 * rule.crease_free_width * root
+            uncreased &= wider_than(rule.crease_free_width)
         if rule.thickness_ratio is not None:
             mean_log = self.log_radius[ids] / size
             ratio = np.abs(mean_log[:, None] - mean_log[None, :])
@@ -368,13 +374,12 @@ class _MergeState:
             untested = every_pair >= SOLID
             smooth_untested = untested
             if rule.wide_neck is not None:
-                wide = n_edges >= 2.0 * rule.wide_neck * root
-                smooth_untested = untested | (wide & (crease < rule.crease_free))
+                smooth_untested = untested | (wider_than(rule.wide_neck) & (crease < rule.crease_free))
             convex &= untested | (ratio <= np.log(rule.thickness_ratio))
             uncreased &= smooth_untested | (ratio <= np.log(free_ratio))
             if rule.girth_visibility is not None:
                 convex |= ((union >= rule.girth_visibility) & ~creased & (ratio <= np.log(rule.girth_ratio))
-                           & (n_edges >= 2.0 * rule.girth_width * root))
+                           & wider_than(rule.girth_width))
         allowed = adjacent & (convex | uncreased)
         np.fill_diagonal(allowed, False)
         return ids, score, crease, adjacent, allowed
