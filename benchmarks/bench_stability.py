@@ -9,7 +9,9 @@ at 10K and 50K points, the 50K labels carried to the 10K points by their nearest
 and that run against 50K, each carried to the sparser points. ``--resample`` adds a second
 20K-point sample of the same surface (sampling seed 1, the same viewpoint), its labels carried
 to the first sample's points in the same way: how much of the density figure a new sample at
-the same density already gives. Prints per model
+the same density already gives. The 10K-against-50K figure is also given on the 10K points away
+from the boundaries of both labellings (every one of a point's 16 nearest 10K points has its two
+labels): what whole parts, rather than moved boundaries, make of it. Prints per model
 and the means.
 """
 
@@ -44,6 +46,13 @@ def _carried(points, labels, to_points):
     return labels[cKDTree(points).query(to_points)[1]]
 
 
+def _away_from_boundaries(points: np.ndarray, a: np.ndarray, b: np.ndarray, k: int = 16) -> np.ndarray:
+    """Points (n, 3) whose k nearest points (themselves included) all have their labels in both ``a``
+    and ``b`` (each (n,)): (n,) bool."""
+    near = cKDTree(points).query(points, k=min(k, len(points)))[1]
+    return (a[near] == a[:, None]).all(axis=1) & (b[near] == b[:, None]).all(axis=1)
+
+
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("data", type=Path, nargs="?", default=Path("../shared/data/psb-dev"))
@@ -51,7 +60,7 @@ def main() -> None:
     parser.add_argument("--ids", nargs="+", default=None)
     parser.add_argument("--resample", action="store_true", help="also compare two samples of 20K points")
     args = parser.parse_args()
-    seeds, densities, low, high, resampled = [], [], [], [], []
+    seeds, densities, low, high, resampled, inner, inner_share = [], [], [], [], [], [], []
     for model in find_models(args.data, ids=args.ids):
         vertices, faces = read_off(model.mesh)
         p, n, vp = _cloud(vertices, faces, 20000, args.closed)
@@ -62,11 +71,16 @@ def main() -> None:
         p50, n50, vp50 = _cloud(vertices, faces, 50000, args.closed)
         small = decompose(p10, n10, vp10, n_jobs=1).labels
         large = decompose(p50, n50, vp50, n_jobs=1).labels
-        densities.append(rand_index_error(small, _carried(p50, large, p10)))
+        large10 = _carried(p50, large, p10)
+        densities.append(rand_index_error(small, large10))
+        away = _away_from_boundaries(p10, small, large10)
+        inner.append(rand_index_error(small[away], large10[away]))
+        inner_share.append(float(away.mean()))
         low.append(rand_index_error(small, _carried(p, a, p10)))
         high.append(rand_index_error(a, _carried(p50, large, p)))
         line = (f"model {model.id}: seed 0 vs 1 {seeds[-1]:.3f}, 10K vs 50K {densities[-1]:.3f} "
-                f"(10K vs 20K {low[-1]:.3f}, 20K vs 50K {high[-1]:.3f})")
+                f"(10K vs 20K {low[-1]:.3f}, 20K vs 50K {high[-1]:.3f}; away from boundaries "
+                f"{inner[-1]:.3f} on {inner_share[-1]:.0%} of the points)")
         if args.resample:
             q, m, vq = _cloud(vertices, faces, 20000, args.closed, sample_seed=1)
             other = decompose(q, m, vq, n_jobs=1).labels
@@ -75,7 +89,8 @@ def main() -> None:
         print(line, flush=True)
     summary = (f"mean over {len(seeds)} models: seed-to-seed {np.mean(seeds):.3f}, "
                f"10K vs 50K {np.mean(densities):.3f} (10K vs 20K {np.mean(low):.3f}, "
-               f"20K vs 50K {np.mean(high):.3f})")
+               f"20K vs 50K {np.mean(high):.3f}; away from boundaries {np.mean(inner):.3f} on "
+               f"{np.mean(inner_share):.0%} of the points)")
     if args.resample:
         summary += f", resampled 20K {np.mean(resampled):.3f}"
     print(summary)
