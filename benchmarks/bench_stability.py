@@ -74,7 +74,7 @@ def main() -> None:
         large10 = _carried(p50, large, p10)
         densities.append(rand_index_error(small, large10))
         away = _away_from_boundaries(p10, small, large10)
-        inner.append(rand_index_error(small[away], large10[away]))
+        inner.append(rand_index_error(small[away], large10[away]) if away.sum() > 1 else np.nan)
         inner_share.append(float(away.mean()))
         low.append(rand_index_error(small, _carried(p, a, p10)))
         high.append(rand_index_error(a, _carried(p50, large, p)))
@@ -89,7 +89,7 @@ def main() -> None:
         print(line, flush=True)
     summary = (f"mean over {len(seeds)} models: seed-to-seed {np.mean(seeds):.3f}, "
                f"10K vs 50K {np.mean(densities):.3f} (10K vs 20K {np.mean(low):.3f}, "
-               f"20K vs 50K {np.mean(high):.3f}; away from boundaries {np.mean(inner):.3f} on "
+               f"20K vs 50K {np.mean(high):.3f}; away from boundaries {np.nanmean(inner):.3f} on "
                f"{np.mean(inner_share):.0%} of the points)")
     if args.resample:
         summary += f", resampled 20K {np.mean(resampled):.3f}"
