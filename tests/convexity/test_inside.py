@@ -222,12 +222,12 @@ def test_the_pipelines_closed_trial_takes_a_closed_grid_and_refuses_a_leaking_on
     with a hole (its grid closes only once its leaking region is decided cell by cell)."""
     pts = _fibonacci_sphere(6000)
     options = ConvexityOptions(resolution=48)
-    whole = _occupancy(pts, pts, None, options, np.random.default_rng(0), closed_only=True)
+    whole = _occupancy(pts, pts, None, options, np.random.default_rng(0), hidden=1.0, closed_only=True)
     assert whole is not None and whole[2] == "winding number" and whole[0].leaking == 0
     leaky = pts[:, 2] < 0.97
     holed = pts[leaky], pts[leaky], None, options
-    assert _occupancy(*holed, np.random.default_rng(0), closed_only=True) is None
-    decided = _occupancy(*holed, np.random.default_rng(0))
+    assert _occupancy(*holed, np.random.default_rng(0), hidden=1.0, closed_only=True) is None
+    decided = _occupancy(*holed, np.random.default_rng(0), hidden=1.0)
     assert decided[2] == "winding number" and decided[0].leaking > 0
 
 

@@ -309,11 +309,12 @@ def _beside_samples(occupy: Callable[[], _Occupancy | None], read: _Reading, opt
 
 def _occupancy(points: np.ndarray, normals: np.ndarray, viewpoint: np.ndarray | None,
                options: ConvexityOptions, rng: np.random.Generator, distances: np.ndarray | None = None, *,
-               closed_only: bool = False, hidden: float | None = None) -> _Occupancy | None:
+               hidden: float, closed_only: bool = False) -> _Occupancy | None:
     """The occupancy grid, the normals to use with it, and how it was made (``distances``: the
     points' sorted distances to their nearest points, for the winding-number or carved grid).
     ``closed_only``: the winding-number grid when it is closed without a leak, else None.
-    ``hidden``: :func:`_hidden_given` of the points and their viewpoint, when known already.
+    ``hidden``: the share of the points hidden from their viewpoint (:attr:`_Reading.hidden`; 1
+    without one).
 
     Points on a plane are a plate (:func:`.carving.plate_grid`), their normals turned to one side.
     A single view from a given viewpoint (almost no point hidden from it) is carved along its
@@ -329,10 +330,7 @@ def _occupancy(points: np.ndarray, normals: np.ndarray, viewpoint: np.ndarray | 
         grid = _plate_grid(points, distances, resolution=options.resolution)
         side = plane_normal(points)
         return grid, normals * np.where(normals @ side < 0, -1.0, 1.0)[:, None], _PLATE
-    if viewpoint is None:
-        hidden = 1.0
-    else:
-        hidden = _hidden_given(points, viewpoint) if hidden is None else hidden
+    if viewpoint is not None:
         single, source = viewpoint, f"{_CARVED} the given viewpoint"
     if viewpoint is None or hidden > _MAX_HIDDEN:
         grid = _occupancy_grid(points, normals, resolution=options.resolution, rng=rng,
